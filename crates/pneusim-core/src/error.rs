@@ -1,0 +1,41 @@
+//! Errors of the core crate.
+
+use thiserror::Error;
+
+/// A parameter value outside what is allowed.
+#[derive(Debug, Clone, PartialEq, Eq, Error)]
+#[error("{key} = {value} is not allowed: expected {allowed}")]
+pub struct InvalidParameter {
+    /// Dotted key, e.g. "cylinder.bore" or "command[2].u".
+    pub key: String,
+    /// The offending value as given (SI units).
+    pub value: String,
+    /// What is allowed.
+    pub allowed: String,
+}
+
+/// Everything that can go wrong in the core.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum Error {
+    /// One or more parameters are invalid.
+    #[error("invalid parameters: {}", .0.iter().map(|e| e.to_string()).collect::<Vec<_>>().join("; "))]
+    InvalidParameters(Vec<InvalidParameter>),
+    /// The integrator could not meet its tolerance.
+    #[error("integration failed at t = {t} s: step size {step:e} s fell below the minimum")]
+    StepSizeTooSmall { t: f64, step: f64 },
+    /// The state became non-finite or non-physical.
+    #[error("integration failed at t = {t} s: {what}")]
+    NonPhysicalState { t: f64, what: String },
+    /// Too many steps for the requested span.
+    #[error("integration failed at t = {t} s: more than {max_steps} steps")]
+    TooManySteps { t: f64, max_steps: usize },
+    /// A stepping-API call asked to go back in time.
+    #[error("cannot advance to t = {target} s: the simulation is already at t = {now} s")]
+    TimeNotIncreasing { now: f64, target: f64 },
+}
+
+impl From<Vec<InvalidParameter>> for Error {
+    fn from(v: Vec<InvalidParameter>) -> Self {
+        Error::InvalidParameters(v)
+    }
+}

@@ -1,0 +1,6 @@
+//! pneusim core: physics and simulation driver (no I/O).
+pub mod error;
+pub mod gas;
+pub mod parameters;
+pub mod params;
+pub mod valve;

@@ -1,0 +1,308 @@
+//! The one table of scalar parameter metadata: key, quantity (unit), default, allowed range and
+//! description. It feeds the defaults ([`Scenario::default`]), validation
+//! ([`Scenario::validate`]), the scenario-file reader, `pneusim check` and the README's
+//! scenario reference, so they cannot drift apart.
+
+use crate::error::InvalidParameter;
+use crate::params::Scenario;
+
+/// The physical quantity of a parameter, which fixes its SI unit and the unit strings a
+/// scenario file may use for it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Quantity {
+    Pressure,
+    Length,
+    Area,
+    Volume,
+    Mass,
+    Time,
+    Force,
+    Velocity,
+    /// Viscous friction coefficient.
+    Damping,
+    Temperature,
+    /// Specific gas constant.
+    GasConstant,
+    /// Dynamic viscosity.
+    Viscosity,
+    Dimensionless,
+}
+
+impl Quantity {
+    /// The SI unit every value of this quantity is stored in.
+    pub fn si_unit(self) -> &'static str {
+        match self {
+            Quantity::Pressure => "Pa",
+            Quantity::Length => "m",
+            Quantity::Area => "m²",
+            Quantity::Volume => "m³",
+            Quantity::Mass => "kg",
+            Quantity::Time => "s",
+            Quantity::Force => "N",
+            Quantity::Velocity => "m/s",
+            Quantity::Damping => "N·s/m",
+            Quantity::Temperature => "K",
+            Quantity::GasConstant => "J/(kg·K)",
+            Quantity::Viscosity => "Pa·s",
+            Quantity::Dimensionless => "–",
+        }
+    }
+}
+
+/// An interval of allowed values.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Range {
+    pub min: f64,
+    pub max: f64,
+    pub min_inclusive: bool,
+    pub max_inclusive: bool,
+}
+
+impl Range {
+    /// Any finite number.
+    pub const ANY: Range = Range::closed(f64::NEG_INFINITY, f64::INFINITY);
+    /// Strictly positive.
+    pub const POSITIVE: Range =
+        Range { min: 0.0, max: f64::INFINITY, min_inclusive: false, max_inclusive: true };
+    /// Zero or positive.
+    pub const NON_NEGATIVE: Range = Range::closed(0.0, f64::INFINITY);
+
+    /// [min, max].
+    pub const fn closed(min: f64, max: f64) -> Range {
+        Range { min, max, min_inclusive: true, max_inclusive: true }
+    }
+
+    /// (min, max).
+    pub const fn open(min: f64, max: f64) -> Range {
+        Range { min, max, min_inclusive: false, max_inclusive: false }
+    }
+
+    /// (min, max].
+    pub const fn open_closed(min: f64, max: f64) -> Range {
+        Range { min, max, min_inclusive: false, max_inclusive: true }
+    }
+
+    /// Whether `value` is finite and inside the range.
+    pub fn contains(&self, value: f64) -> bool {
+        value.is_finite()
+            && (if self.min_inclusive { value >= self.min } else { value > self.min })
+            && (if self.max_inclusive { value <= self.max } else { value < self.max })
+    }
+
+    /// Human-readable form, e.g. "> 0", "in [0, 1]", "any finite number".
+    pub fn describe(&self, unit: &str) -> String {
+        let u = if unit == "–" || unit.is_empty() { String::new() } else { format!(" {unit}") };
+        match (self.min.is_finite(), self.max.is_finite()) {
+            (false, false) => "a finite number".to_string(),
+            (true, false) => {
+                format!("a finite number {} {}{u}", if self.min_inclusive { "≥" } else { ">" }, self.min)
+            }
+            (false, true) => {
+                format!("a finite number {} {}{u}", if self.max_inclusive { "≤" } else { "<" }, self.max)
+            }
+            (true, true) => format!(
+                "a number in {}{}, {}{}{u}",
+                if self.min_inclusive { "[" } else { "(" },
+                self.min,
+                self.max,
+                if self.max_inclusive { "]" } else { ")" }
+            ),
+        }
+    }
+}
+
+/// Metadata of one scalar scenario parameter.
+#[derive(Debug, Clone, Copy)]
+pub struct ParamSpec {
+    /// Section of the scenario file, e.g. "cylinder".
+    pub section: &'static str,
+    /// Key within the section, e.g. "bore".
+    pub key: &'static str,
+    pub quantity: Quantity,
+    /// Default value in SI units.
+    pub default: f64,
+    /// Allowed values (checked on their own; cross-parameter rules are in
+    /// [`Scenario::validate`]).
+    pub range: Range,
+    /// One-line description with the symbol.
+    pub description: &'static str,
+    /// Where the value lives in a [`Scenario`].
+    pub get: fn(&Scenario) -> f64,
+    pub set: fn(&mut Scenario, f64),
+}
+
+impl ParamSpec {
+    /// "section.key".
+    pub fn path(&self) -> String {
+        format!("{}.{}", self.section, self.key)
+    }
+}
+
+/// Looks a parameter up by section and key.
+pub fn find(section: &str, key: &str) -> Option<&'static ParamSpec> {
+    PARAMETERS.iter().find(|p| p.section == section && p.key == key)
+}
+
+macro_rules! param {
+    ($section:literal . $key:literal, $q:ident, $default:expr, $range:expr, $desc:literal, $($field:ident).+) => {
+        ParamSpec {
+            section: $section,
+            key: $key,
+            quantity: Quantity::$q,
+            default: $default,
+            range: $range,
+            description: $desc,
+            get: |s| s.$($field).+,
+            set: |s, v| s.$($field).+ = v,
+        }
+    };
+}
+
+const BAR: f64 = 1e5;
+
+/// Every scalar parameter of a scenario, in the order of MODEL.md §9.
+pub static PARAMETERS: &[ParamSpec] = &[
+    param!("gas"."gas_constant", GasConstant, 287.05, Range::POSITIVE,
+        "Specific gas constant R of the gas (air: ℛ/η)", params.gas.gas_constant),
+    param!("gas"."heat_capacity_ratio", Dimensionless, 1.4, Range::open_closed(1.0, 5.0 / 3.0),
+        "Ratio of specific heats γ", params.gas.heat_capacity_ratio),
+    param!("gas"."temperature", Temperature, 293.15, Range::POSITIVE,
+        "Gas temperature T of supply, atmosphere and chambers", params.gas.temperature),
+    param!("gas"."viscosity", Viscosity, 1.81e-5, Range::POSITIVE,
+        "Dynamic viscosity μ (leakage law)", params.gas.viscosity),
+    param!("supply"."pressure", Pressure, 6.0 * BAR, Range::POSITIVE,
+        "Supply pressure ps (absolute)", params.sources.supply_pressure),
+    param!("exhaust"."pressure", Pressure, 1.0 * BAR, Range::POSITIVE,
+        "Exhaust (atmospheric) pressure pa (absolute)", params.sources.exhaust_pressure),
+    param!("valve"."max_area", Area, 10e-6, Range::NON_NEGATIVE,
+        "Geometric area a_max of one fully open valve path", params.valve.max_area),
+    param!("valve"."discharge_coefficient", Dimensionless, 0.7, Range::open_closed(0.0, 1.0),
+        "Discharge coefficient Cq of the valve orifices", params.valve.discharge_coefficient),
+    param!("valve"."laminar_ratio", Dimensionless, 0.999, Range::open(0.0, 1.0),
+        "Pressure ratio r_lam above which the orifice flow is linear in Δp (must exceed b)",
+        params.valve.laminar_ratio),
+    param!("cylinder"."bore", Length, 25e-3, Range::POSITIVE,
+        "Piston diameter D", params.cylinder.bore),
+    param!("cylinder"."stroke", Length, 0.3, Range::POSITIVE,
+        "Stroke L", params.cylinder.stroke),
+    param!("cylinder"."dead_volume_1", Volume, 5e-6, Range::POSITIVE,
+        "Dead volume V01 of chamber 1 (ports, fittings, tube)", params.cylinder.dead_volume_1),
+    param!("cylinder"."dead_volume_2", Volume, 5e-6, Range::POSITIVE,
+        "Dead volume V02 of chamber 2 (ports, fittings, tube)", params.cylinder.dead_volume_2),
+    param!("load"."mass", Mass, 2.0, Range::POSITIVE,
+        "Moving mass M (piston + slide + payload)", params.load.mass),
+    param!("load"."viscous_friction", Damping, 10.0, Range::NON_NEGATIVE,
+        "Viscous friction coefficient c_v", params.load.viscous_friction),
+    param!("load"."coulomb_friction", Force, 10.0, Range::NON_NEGATIVE,
+        "Coulomb friction F_C (also the break-away force at an end stop)", params.load.coulomb_friction),
+    param!("load"."coulomb_smoothing_velocity", Velocity, 1e-3, Range::POSITIVE,
+        "Velocity scale v_s of the smoothed Coulomb friction F_C·tanh(v/v_s)",
+        params.load.coulomb_smoothing_velocity),
+    param!("load"."force", Force, 0.0, Range::ANY,
+        "Constant external force F_load, positive when it opposes +x motion", params.load.force),
+    param!("leakage"."gap", Length, 10e-6, Range::NON_NEGATIVE,
+        "Radial gap h of the piston leakage path (0 = no leakage)", params.leakage.gap),
+    param!("leakage"."seal_length", Length, 5e-3, Range::POSITIVE,
+        "Axial length l_s of the leakage gap", params.leakage.seal_length),
+    param!("initial"."position", Length, 0.0, Range::NON_NEGATIVE,
+        "Initial piston position x(0), in [0, stroke]", initial.position),
+    param!("initial"."velocity", Velocity, 0.0, Range::ANY,
+        "Initial piston velocity v(0)", initial.velocity),
+    param!("initial"."p1", Pressure, 1.0 * BAR, Range::POSITIVE,
+        "Initial pressure p1(0) in chamber 1 (absolute)", initial.p1),
+    param!("initial"."p2", Pressure, 1.0 * BAR, Range::POSITIVE,
+        "Initial pressure p2(0) in chamber 2 (absolute)", initial.p2),
+    param!("simulation"."duration", Time, 0.5, Range::POSITIVE,
+        "Simulated time span", simulation.duration),
+    param!("simulation"."output_interval", Time, 1e-4, Range::POSITIVE,
+        "Spacing Δ of the output samples (at most the duration)", simulation.output_interval),
+    param!("simulation"."rtol", Dimensionless, 1e-6, Range::open(0.0, 0.1),
+        "Relative tolerance of the integrator's local error test", simulation.rtol),
+    param!("simulation"."atol", Dimensionless, 1e-6, Range::open(0.0, 0.1),
+        "Absolute tolerance, as a fraction of each state's scale (stroke, 1 m/s, supply pressure)",
+        simulation.atol),
+];
+
+/// Largest number of output samples a scenario may ask for (guards against a typo such as
+/// `output_interval = "1 ns"` filling the disk).
+pub const MAX_SAMPLES: f64 = 5e7;
+
+impl Scenario {
+    /// Checks every parameter against its range and the rules that tie parameters together:
+    /// x(0) in [0, L]; output_interval ≤ duration; r_lam > b; spool commands in [−1, 1];
+    /// finite trigger values. Returns every violation found, not just the first.
+    pub fn validate(&self) -> Result<(), Vec<InvalidParameter>> {
+        let mut errors = Vec::new();
+        for p in PARAMETERS {
+            let v = (p.get)(self);
+            if !p.range.contains(v) {
+                errors.push(InvalidParameter {
+                    key: p.path(),
+                    value: v.to_string(),
+                    allowed: p.range.describe(p.quantity.si_unit()),
+                });
+            }
+        }
+        let stroke = self.params.cylinder.stroke;
+        let x0 = self.initial.position;
+        if x0.is_finite() && stroke.is_finite() && x0 > stroke {
+            errors.push(InvalidParameter {
+                key: "initial.position".into(),
+                value: x0.to_string(),
+                allowed: format!("a position in [0, {stroke}] m (0 to the stroke)"),
+            });
+        }
+        let sim = &self.simulation;
+        if sim.output_interval > sim.duration {
+            errors.push(InvalidParameter {
+                key: "simulation.output_interval".into(),
+                value: sim.output_interval.to_string(),
+                allowed: format!("at most simulation.duration = {} s", sim.duration),
+            });
+        } else if sim.duration / sim.output_interval > MAX_SAMPLES {
+            errors.push(InvalidParameter {
+                key: "simulation.output_interval".into(),
+                value: sim.output_interval.to_string(),
+                allowed: format!("at least duration / {MAX_SAMPLES:e} = {} s", sim.duration / MAX_SAMPLES),
+            });
+        }
+        let gas = &self.params.gas;
+        if gas.heat_capacity_ratio > 1.0 {
+            let b = crate::gas::FlowConstants::new(gas).critical_ratio;
+            let r_lam = self.params.valve.laminar_ratio;
+            if r_lam <= b {
+                errors.push(InvalidParameter {
+                    key: "valve.laminar_ratio".into(),
+                    value: r_lam.to_string(),
+                    allowed: format!("a ratio in ({b:.6}, 1): above the critical ratio b"),
+                });
+            }
+        }
+        for (i, c) in self.commands.iter().enumerate() {
+            let n = i + 1;
+            let (tkey, tv) = match c.trigger {
+                crate::params::Trigger::Time(t) => ("t", t),
+                crate::params::Trigger::PositionAbove(x) => ("when_position_above", x),
+                crate::params::Trigger::PositionBelow(x) => ("when_position_below", x),
+            };
+            let trig_ok = tv.is_finite() && (tkey != "t" || tv >= 0.0);
+            if !trig_ok {
+                errors.push(InvalidParameter {
+                    key: format!("command[{n}].{tkey}"),
+                    value: tv.to_string(),
+                    allowed: if tkey == "t" { "a finite time ≥ 0 s".into() } else { "a finite position in m".into() },
+                });
+            }
+            if let crate::valve::ValveCommand::Spool(u) = c.action {
+                if !(u.is_finite() && (-1.0..=1.0).contains(&u)) {
+                    errors.push(InvalidParameter {
+                        key: format!("command[{n}].u"),
+                        value: u.to_string(),
+                        allowed: "a spool command in [-1, 1]".into(),
+                    });
+                }
+            }
+        }
+        if errors.is_empty() { Ok(()) } else { Err(errors) }
+    }
+}
