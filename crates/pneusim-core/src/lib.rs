@@ -4,3 +4,4 @@ pub mod gas;
 pub mod parameters;
 pub mod params;
 pub mod valve;
+pub mod trace;
