@@ -5,3 +5,5 @@ pub mod parameters;
 pub mod params;
 pub mod valve;
 pub mod trace;
+pub mod model;
+pub mod orifice;

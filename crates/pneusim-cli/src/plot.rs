@@ -1,0 +1,613 @@
+//! Figures in the layout of the paper's Fig. 3–8 (MODEL.md §10): panel (a) the chamber
+//! pressures p1, p2 against t; panel (b) the cylinder force F_c (left axis) and the piston
+//! velocity v (right axis) against t.
+//!
+//! Drawn with `plotters` into a PNG (bitmap) or an SVG file, chosen by the file extension.
+//! The text font (DejaVu Sans, `assets/DejaVuSans.ttf`, license in `assets/LICENSE`) is
+//! embedded in the binary, so no system font or fontconfig is needed at run time.
+//!
+//! Non-finite samples are skipped (a curve is broken at them, not joined across); a trace with
+//! no samples, or a column with no finite sample, is an error, never a panic.
+
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
+
+use plotters::coord::Shift;
+use plotters::element::DashedPathElement;
+use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
+use pneusim_core::trace::Trace;
+
+/// Width and height of a figure [px] (SVG user units for `.svg`).
+pub const FIGURE_SIZE: (u32, u32) = (1000, 800);
+
+/// Font family name under which the embedded font is registered.
+const FONT: &str = "sans-serif";
+/// The embedded font file (DejaVu Sans, Bitstream Vera license, see `assets/LICENSE`).
+static FONT_BYTES: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
+
+/// At most this many min/max buckets per curve; denser data are decimated (keeping each
+/// bucket's extremes, so peaks survive), which keeps SVG files small.
+const MAX_BUCKETS: usize = 2000;
+
+/// 1 bar in Pa.
+const BAR: f64 = 1e5;
+
+/// Errors of figure drawing.
+#[derive(Debug, thiserror::Error)]
+pub enum PlotError {
+    /// The trace (or one of the traces) has no samples.
+    #[error("cannot plot {label:?}: the trace has no samples")]
+    EmptyTrace { label: String },
+    /// A column the figure needs is absent.
+    #[error("cannot plot {label:?}: the trace has no column {column:?}")]
+    MissingColumn { label: String, column: &'static str },
+    /// A column has no finite value at a finite time.
+    #[error("cannot plot {label:?}: column {column:?} has no finite sample")]
+    NoFiniteData { label: String, column: &'static str },
+    /// `comparison_figure` was given no trace.
+    #[error("no trace to plot into {path}")]
+    NoTraces { path: PathBuf },
+    /// The file extension is neither `.png` nor `.svg`.
+    #[error("cannot tell the image format of {path}: use the extension .png or .svg")]
+    UnsupportedFormat { path: PathBuf },
+    /// The embedded font could not be registered with plotters.
+    #[error("the embedded figure font could not be loaded")]
+    Font,
+    /// The drawing backend failed (for example the file could not be written).
+    #[error("drawing {path} failed: {message}")]
+    Backend { path: PathBuf, message: String },
+}
+
+/// Draws one trace in the paper's two-panel layout to `path` (`.png` or `.svg`).
+///
+/// Panel (a): p1 and p2 [bar, absolute] against t [s]. Panel (b): the `force` column F_c [N]
+/// on the left axis and v [m/s] on the right axis, against t [s].
+pub fn paper_figure(trace: &Trace, title: &str, path: &Path) -> Result<(), PlotError> {
+    let data = TraceCurves::new("trace", trace)?;
+    let palette = Palette::PerQuantity;
+    render(&[data], palette, title, path)
+}
+
+/// Draws several traces overlaid in the layout of [`paper_figure`], one colour per trace;
+/// p1 and F_c solid, p2 and v dashed. `traces` holds (legend label, trace) pairs.
+pub fn comparison_figure(
+    traces: &[(&str, &Trace)],
+    title: &str,
+    path: &Path,
+) -> Result<(), PlotError> {
+    if traces.is_empty() {
+        return Err(PlotError::NoTraces { path: path.to_path_buf() });
+    }
+    let data = traces
+        .iter()
+        .map(|&(label, trace)| TraceCurves::new(label, trace))
+        .collect::<Result<Vec<_>, _>>()?;
+    render(&data, Palette::PerTrace, title, path)
+}
+
+/// The four curves of one trace, in plot units (s, bar, N, m/s), split into finite runs.
+struct TraceCurves {
+    label: String,
+    p1: Vec<Vec<(f64, f64)>>,
+    p2: Vec<Vec<(f64, f64)>>,
+    force: Vec<Vec<(f64, f64)>>,
+    velocity: Vec<Vec<(f64, f64)>>,
+}
+
+impl TraceCurves {
+    fn new(label: &str, trace: &Trace) -> Result<TraceCurves, PlotError> {
+        if trace.is_empty() {
+            return Err(PlotError::EmptyTrace { label: label.to_string() });
+        }
+        let column = |column: &'static str| {
+            trace
+                .column(column)
+                .ok_or(PlotError::MissingColumn { label: label.to_string(), column })
+        };
+        let t = column("t")?;
+        let curve = |column_name: &'static str, scale: f64| -> Result<_, PlotError> {
+            let runs = finite_runs(t, column(column_name)?, scale);
+            if runs.is_empty() {
+                return Err(PlotError::NoFiniteData {
+                    label: label.to_string(),
+                    column: column_name,
+                });
+            }
+            Ok(runs.into_iter().map(|run| decimate(&run, MAX_BUCKETS)).collect())
+        };
+        Ok(TraceCurves {
+            label: label.to_string(),
+            p1: curve("p1", 1.0 / BAR)?,
+            p2: curve("p2", 1.0 / BAR)?,
+            force: curve("force", 1.0)?,
+            velocity: curve("v", 1.0)?,
+        })
+    }
+}
+
+/// Splits the points (t_k, scale·y_k) into maximal runs of finite points.
+fn finite_runs(t: &[f64], y: &[f64], scale: f64) -> Vec<Vec<(f64, f64)>> {
+    let mut runs = Vec::new();
+    let mut run = Vec::new();
+    for (&t, &y) in t.iter().zip(y) {
+        let y = y * scale;
+        if t.is_finite() && y.is_finite() {
+            run.push((t, y));
+        } else if !run.is_empty() {
+            runs.push(std::mem::take(&mut run));
+        }
+    }
+    if !run.is_empty() {
+        runs.push(run);
+    }
+    runs
+}
+
+/// Reduces a run of points ordered in x to at most `2·buckets` points: each of `buckets`
+/// equal chunks keeps its minimum and maximum in their original order. The first and last
+/// points are always kept.
+fn decimate(points: &[(f64, f64)], buckets: usize) -> Vec<(f64, f64)> {
+    if buckets == 0 || points.len() <= 2 * buckets {
+        return points.to_vec();
+    }
+    let chunk = points.len().div_ceil(buckets);
+    let mut out = Vec::with_capacity(2 * buckets + 2);
+    out.push(points[0]);
+    for c in points.chunks(chunk) {
+        let (mut lo, mut hi) = (0, 0);
+        for (i, p) in c.iter().enumerate() {
+            if p.1 < c[lo].1 {
+                lo = i;
+            }
+            if p.1 > c[hi].1 {
+                hi = i;
+            }
+        }
+        let (a, b) = if lo <= hi { (lo, hi) } else { (hi, lo) };
+        out.push(c[a]);
+        if b != a {
+            out.push(c[b]);
+        }
+    }
+    let last = points[points.len() - 1];
+    if out.last() != Some(&last) {
+        out.push(last);
+    }
+    out.dedup();
+    out
+}
+
+/// Which property tells curves apart.
+#[derive(Clone, Copy)]
+enum Palette {
+    /// One trace: a colour per quantity, all lines solid.
+    PerQuantity,
+    /// Several traces: a colour per trace; the second quantity of a panel dashed.
+    PerTrace,
+}
+
+/// Colour-blind-safe colours (Paul Tol's "bright" scheme).
+const COLOURS: [RGBColor; 7] = [
+    RGBColor(0x44, 0x77, 0xAA),
+    RGBColor(0xEE, 0x66, 0x77),
+    RGBColor(0x22, 0x88, 0x33),
+    RGBColor(0xAA, 0x33, 0x77),
+    RGBColor(0xCC, 0xBB, 0x44),
+    RGBColor(0x66, 0xCC, 0xEE),
+    RGBColor(0x77, 0x77, 0x77),
+];
+
+/// How one curve is drawn and named in the legend.
+#[derive(Clone)]
+struct LineLook {
+    label: String,
+    colour: RGBColor,
+    dashed: bool,
+}
+
+/// Looks of (first quantity, second quantity) of a panel for trace number `i`.
+fn looks(palette: Palette, i: usize, label: &str, names: [&str; 2]) -> [LineLook; 2] {
+    match palette {
+        Palette::PerQuantity => {
+            // Pressures: blue, red; force and velocity: green, purple.
+            let base = if names[0].starts_with('p') { 0 } else { 2 };
+            [0, 1].map(|k| LineLook {
+                label: names[k].to_string(),
+                colour: COLOURS[base + k],
+                dashed: false,
+            })
+        }
+        Palette::PerTrace => [0, 1].map(|k| LineLook {
+            label: format!("{label}: {}", names[k]),
+            colour: COLOURS[i % COLOURS.len()],
+            dashed: k == 1,
+        }),
+    }
+}
+
+/// Line width of the curves [px].
+const LINE_WIDTH: u32 = 2;
+/// Dash and gap length of dashed curves [px].
+const DASH: (u32, u32) = (8, 5);
+/// Width of the legend column right of each panel [px].
+const LEGEND_WIDTH: u32 = 190;
+
+fn render(
+    data: &[TraceCurves],
+    palette: Palette,
+    title: &str,
+    path: &Path,
+) -> Result<(), PlotError> {
+    register_embedded_font()?;
+    let backend_error =
+        |message: String| PlotError::Backend { path: path.to_path_buf(), message };
+    let extension = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
+    match extension.as_deref() {
+        Some("png") => {
+            let root = BitMapBackend::new(path, FIGURE_SIZE).into_drawing_area();
+            draw(&root, data, palette, title).map_err(|e| backend_error(e.to_string()))?;
+            root.present().map_err(|e| backend_error(e.to_string()))
+        }
+        Some("svg") => {
+            let root = SVGBackend::new(path, FIGURE_SIZE).into_drawing_area();
+            draw(&root, data, palette, title).map_err(|e| backend_error(e.to_string()))?;
+            root.present().map_err(|e| backend_error(e.to_string()))
+        }
+        _ => Err(PlotError::UnsupportedFormat { path: path.to_path_buf() }),
+    }
+}
+
+/// Registers the embedded font under [`FONT`] once per process.
+fn register_embedded_font() -> Result<(), PlotError> {
+    static REGISTERED: OnceLock<bool> = OnceLock::new();
+    let ok = *REGISTERED.get_or_init(|| {
+        plotters::style::register_font(FONT, FontStyle::Normal, FONT_BYTES).is_ok()
+    });
+    if ok { Ok(()) } else { Err(PlotError::Font) }
+}
+
+type DrawResult<DB> = Result<(), DrawingAreaErrorKind<<DB as DrawingBackend>::ErrorType>>;
+
+/// Range of all y values of the given curves, padded by 5 % (a flat curve gets ±1 or ±5 %).
+fn value_range<'a>(curves: impl Iterator<Item = &'a Vec<Vec<(f64, f64)>>>) -> (f64, f64) {
+    let (lo, hi) = curves.flatten().flatten().fold((f64::INFINITY, f64::NEG_INFINITY), |r, p| {
+        (r.0.min(p.1), r.1.max(p.1))
+    });
+    pad_range(lo, hi, 0.05)
+}
+
+/// Widens [lo, hi] by `frac` of its span on each side; an empty span becomes ±5 % of the
+/// value (±1 at zero).
+fn pad_range(lo: f64, hi: f64, frac: f64) -> (f64, f64) {
+    if !(lo.is_finite() && hi.is_finite()) {
+        return (0.0, 1.0);
+    }
+    let span = hi - lo;
+    if span <= f64::EPSILON * hi.abs().max(lo.abs()).max(1e-300) {
+        let half = if lo == 0.0 { 1.0 } else { 0.05 * lo.abs() };
+        return (lo - half, hi + half);
+    }
+    (lo - frac * span, hi + frac * span)
+}
+
+/// Time range of all curves (no padding).
+fn time_range(data: &[TraceCurves]) -> (f64, f64) {
+    let (lo, hi) = data
+        .iter()
+        .flat_map(|d| [&d.p1, &d.p2, &d.force, &d.velocity])
+        .flatten()
+        .flatten()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |r, p| (r.0.min(p.0), r.1.max(p.0)));
+    if hi > lo { (lo, hi) } else { pad_range(lo, hi, 0.0) }
+}
+
+fn draw<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    data: &[TraceCurves],
+    palette: Palette,
+    title: &str,
+) -> DrawResult<DB> {
+    root.fill(&WHITE)?;
+    let body = root.titled(title, (FONT, 26))?;
+    let (top, bottom) = body.split_vertically(body.dim_in_pixel().1 / 2);
+    let t_range = time_range(data);
+
+    // Panel (a): pressures.
+    let (plot, legend) = top.split_horizontally(top.dim_in_pixel().0 - LEGEND_WIDTH);
+    let p_range = value_range(data.iter().flat_map(|d| [&d.p1, &d.p2]));
+    let mut chart = panel_builder(&plot, "(a) chamber pressures")
+        .build_cartesian_2d(t_range.0..t_range.1, p_range.0..p_range.1)?;
+    chart
+        .configure_mesh()
+        .x_desc("time t [s]")
+        .y_desc("absolute pressure [bar]")
+        .label_style((FONT, 15))
+        .axis_desc_style((FONT, 17))
+        .bold_line_style(BLACK.mix(0.12))
+        .light_line_style(TRANSPARENT)
+        .draw()?;
+    let mut entries = Vec::new();
+    for (i, d) in data.iter().enumerate() {
+        let [l1, l2] = looks(palette, i, &d.label, ["p1", "p2"]);
+        draw_curve(&mut chart, &d.p1, &l1)?;
+        draw_curve(&mut chart, &d.p2, &l2)?;
+        entries.extend([l1, l2]);
+    }
+    draw_legend(&legend, &entries)?;
+
+    // Panel (b): force (left axis) and velocity (right axis).
+    let (plot, legend) = bottom.split_horizontally(bottom.dim_in_pixel().0 - LEGEND_WIDTH);
+    let f_range = value_range(data.iter().map(|d| &d.force));
+    let v_range = value_range(data.iter().map(|d| &d.velocity));
+    let mut chart = panel_builder(&plot, "(b) cylinder force and piston velocity")
+        .build_cartesian_2d(t_range.0..t_range.1, f_range.0..f_range.1)?
+        .set_secondary_coord(t_range.0..t_range.1, v_range.0..v_range.1);
+    let (f_desc, v_desc) = match palette {
+        Palette::PerQuantity => (COLOURS[2], COLOURS[3]),
+        Palette::PerTrace => (BLACK, BLACK),
+    };
+    chart
+        .configure_mesh()
+        .x_desc("time t [s]")
+        .y_desc("cylinder force Fc [N]")
+        .label_style((FONT, 15))
+        .axis_desc_style((FONT, 17).into_font().color(&f_desc))
+        .bold_line_style(BLACK.mix(0.12))
+        .light_line_style(TRANSPARENT)
+        .draw()?;
+    chart
+        .configure_secondary_axes()
+        .y_desc("piston velocity v [m/s]")
+        .label_style((FONT, 15))
+        .axis_desc_style((FONT, 17).into_font().color(&v_desc))
+        .draw()?;
+    let mut entries = Vec::new();
+    for (i, d) in data.iter().enumerate() {
+        let [lf, lv] = looks(palette, i, &d.label, ["Fc (left axis)", "v (right axis)"]);
+        draw_curve(&mut chart, &d.force, &lf)?;
+        for run in &d.velocity {
+            draw_secondary_run(&mut chart, run, &lv)?;
+        }
+        entries.extend([lf, lv]);
+    }
+    draw_legend(&legend, &entries)?;
+    Ok(())
+}
+
+/// A chart builder with the margins shared by both panels, so that their time axes align.
+fn panel_builder<'a, 'b, DB: DrawingBackend>(
+    area: &'a DrawingArea<DB, Shift>,
+    caption: &str,
+) -> ChartBuilder<'a, 'b, DB> {
+    let mut builder = ChartBuilder::on(area);
+    builder
+        .caption(caption, (FONT, 19))
+        .margin_top(6)
+        .margin_left(10)
+        .margin_right(6)
+        .margin_bottom(8)
+        .x_label_area_size(48)
+        .y_label_area_size(78)
+        .right_y_label_area_size(78);
+    builder
+}
+
+type Chart<'a, DB> = ChartContext<
+    'a,
+    DB,
+    Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+>;
+
+fn line_style(look: &LineLook) -> ShapeStyle {
+    look.colour.stroke_width(LINE_WIDTH)
+}
+
+/// Draws all runs of one curve on the primary axes.
+fn draw_curve<'a, DB: DrawingBackend + 'a>(
+    chart: &mut Chart<'a, DB>,
+    runs: &[Vec<(f64, f64)>],
+    look: &LineLook,
+) -> DrawResult<DB> {
+    for run in runs {
+        let style = line_style(look);
+        if look.dashed {
+            chart.draw_series(DashedLineSeries::new(run.iter().copied(), DASH.0, DASH.1, style))?;
+        } else {
+            chart.draw_series(LineSeries::new(run.iter().copied(), style))?;
+        }
+    }
+    Ok(())
+}
+
+/// Draws one run of a curve on the secondary (right) axis.
+fn draw_secondary_run<'a, DB: DrawingBackend + 'a>(
+    chart: &mut plotters::chart::DualCoordChartContext<
+        'a,
+        DB,
+        Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+        Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+    >,
+    run: &[(f64, f64)],
+    look: &LineLook,
+) -> DrawResult<DB> {
+    let style = line_style(look);
+    if look.dashed {
+        chart.draw_secondary_series(DashedLineSeries::new(
+            run.iter().copied(),
+            DASH.0,
+            DASH.1,
+            style,
+        ))?;
+    } else {
+        chart.draw_secondary_series(LineSeries::new(run.iter().copied(), style))?;
+    }
+    Ok(())
+}
+
+/// Draws a legend (line sample + label per entry) in its own column beside a panel, so that
+/// it never hides a curve.
+fn draw_legend<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    entries: &[LineLook],
+) -> DrawResult<DB> {
+    let text = TextStyle::from((FONT, 15).into_font()).pos(Pos::new(HPos::Left, VPos::Center));
+    let top = 44;
+    for (i, look) in entries.iter().enumerate() {
+        let y = top + 24 * i as i32;
+        let sample = [(6, y), (40, y)];
+        let style = line_style(look);
+        if look.dashed {
+            area.draw(&DashedPathElement::new(sample.into_iter(), 7, 4, style))?;
+        } else {
+            area.draw(&PathElement::new(sample.to_vec(), style))?;
+        }
+        area.draw(&Text::new(look.label.clone(), (48, y), text.clone()))?;
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A synthetic trace: a piston that accelerates, with decaying pressure oscillations.
+    fn synthetic_trace(n: usize) -> Trace {
+        let mut trace = Trace::with_columns(&Trace::BASE_COLUMNS, n);
+        let area = std::f64::consts::PI * 0.025 * 0.025 / 4.0;
+        for k in 0..n {
+            let t = k as f64 * 1e-4;
+            let decay = (-t / 0.05).exp();
+            let p1 = 1e5 + 5e5 * (1.0 - decay) + 2e4 * decay * (200.0 * t).sin();
+            let p2 = 6e5 - 5e5 * (1.0 - decay) - 2e4 * decay * (200.0 * t).sin();
+            let v = 1.2 * (1.0 - decay);
+            let x = (0.3f64).min(1.2 * t);
+            trace.push_row(&[t, x, v, p1, p2, (p1 - p2) * area]);
+        }
+        trace
+    }
+
+    #[test]
+    fn renders_png_and_svg_with_labels() {
+        let dir = tempfile::tempdir().expect("temp dir");
+        let trace = synthetic_trace(5001);
+        let png = dir.path().join("fig.png");
+        let svg = dir.path().join("fig.svg");
+        paper_figure(&trace, "Synthetic trace", &png).expect("png");
+        paper_figure(&trace, "Synthetic trace", &svg).expect("svg");
+
+        let bytes = std::fs::read(&png).expect("read png");
+        assert!(bytes.len() > 10_000, "PNG has only {} bytes", bytes.len());
+        assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n", "PNG magic");
+
+        let text = std::fs::read_to_string(&svg).expect("read svg");
+        assert!(text.contains("<svg"), "no <svg> element");
+        for label in ["absolute pressure [bar]", "cylinder force Fc [N]", "time t [s]"] {
+            assert!(text.contains(label), "SVG lacks the axis label {label:?}");
+        }
+        assert!(text.contains("Synthetic trace"), "SVG lacks the title");
+    }
+
+    #[test]
+    fn comparison_renders_several_traces() {
+        let dir = tempfile::tempdir().expect("temp dir");
+        let a = synthetic_trace(3000);
+        let mut b = synthetic_trace(3000);
+        for c in &mut b.columns[3..5] {
+            c.values.iter_mut().for_each(|p| *p *= 0.9);
+        }
+        let path = dir.path().join("cmp.svg");
+        comparison_figure(&[("isothermal", &a), ("energy", &b)], "Levels", &path)
+            .expect("comparison");
+        let text = std::fs::read_to_string(&path).expect("read svg");
+        assert!(text.contains("isothermal: p1") && text.contains("energy: v (right axis)"));
+    }
+
+    #[test]
+    fn nan_samples_are_skipped_not_fatal() {
+        let dir = tempfile::tempdir().expect("temp dir");
+        let mut trace = synthetic_trace(500);
+        trace.columns[3].values[100] = f64::NAN;
+        trace.columns[5].values[200] = f64::INFINITY;
+        trace.columns[2].values[0] = f64::NAN;
+        paper_figure(&trace, "with NaN", &dir.path().join("nan.png")).expect("draws");
+    }
+
+    #[test]
+    fn empty_and_bad_inputs_are_errors() {
+        let dir = tempfile::tempdir().expect("temp dir");
+        let empty = Trace::with_columns(&Trace::BASE_COLUMNS, 0);
+        let path = dir.path().join("e.png");
+        assert!(matches!(paper_figure(&empty, "e", &path), Err(PlotError::EmptyTrace { .. })));
+        assert!(!path.exists());
+
+        let mut all_nan = synthetic_trace(10);
+        all_nan.columns[4].values.iter_mut().for_each(|p| *p = f64::NAN);
+        assert!(matches!(
+            paper_figure(&all_nan, "n", &path),
+            Err(PlotError::NoFiniteData { column: "p2", .. })
+        ));
+
+        let no_force = Trace::with_columns(&Trace::BASE_COLUMNS[..5], 0);
+        let mut no_force = no_force;
+        no_force.push_row(&[0.0, 0.0, 0.0, 1e5, 1e5]);
+        assert!(matches!(
+            paper_figure(&no_force, "m", &path),
+            Err(PlotError::MissingColumn { column: "force", .. })
+        ));
+
+        let trace = synthetic_trace(10);
+        assert!(matches!(
+            paper_figure(&trace, "x", &dir.path().join("fig.jpg")),
+            Err(PlotError::UnsupportedFormat { .. })
+        ));
+        assert!(matches!(
+            comparison_figure(&[], "x", &path),
+            Err(PlotError::NoTraces { .. })
+        ));
+        let missing_dir = dir.path().join("no/such/dir/f.png");
+        assert!(matches!(
+            paper_figure(&trace, "x", &missing_dir),
+            Err(PlotError::Backend { .. })
+        ));
+    }
+
+    #[test]
+    fn constant_trace_gets_a_nonempty_range() {
+        let dir = tempfile::tempdir().expect("temp dir");
+        let mut trace = Trace::with_columns(&Trace::BASE_COLUMNS, 2);
+        trace.push_row(&[0.0, 0.0, 0.0, 1e5, 1e5, 0.0]);
+        paper_figure(&trace, "one sample", &dir.path().join("one.svg")).expect("draws");
+    }
+
+    #[test]
+    fn finite_runs_split_at_nan() {
+        let t = [0.0, 1.0, 2.0, 3.0, 4.0];
+        let y = [1.0, f64::NAN, 3.0, 4.0, f64::INFINITY];
+        assert_eq!(finite_runs(&t, &y, 2.0), vec![vec![(0.0, 2.0)], vec![(2.0, 6.0), (3.0, 8.0)]]);
+    }
+
+    #[test]
+    fn decimation_keeps_extremes_and_ends() {
+        let points: Vec<(f64, f64)> =
+            (0..10_000).map(|k| (k as f64, ((k as f64) * 0.37).sin())).collect();
+        let mut points = points;
+        points[4321].1 = 5.0;
+        points[777].1 = -5.0;
+        let out = decimate(&points, 100);
+        assert!(out.len() <= 202, "{} points", out.len());
+        assert_eq!(out.first(), points.first());
+        assert_eq!(out.last(), points.last());
+        assert!(out.contains(&(4321.0, 5.0)) && out.contains(&(777.0, -5.0)));
+        assert!(out.windows(2).all(|w| w[0].0 < w[1].0), "x order kept");
+    }
+
+    #[test]
+    fn padded_range_is_never_empty() {
+        assert_eq!(pad_range(0.0, 0.0, 0.05), (-1.0, 1.0));
+        let (lo, hi) = pad_range(6.0, 6.0, 0.05);
+        assert!(lo < 6.0 && hi > 6.0);
+        let (lo, hi) = pad_range(1.0, 3.0, 0.05);
+        assert!((lo - 0.9).abs() < 1e-12 && (hi - 3.1).abs() < 1e-12);
+    }
+}

@@ -1,0 +1,237 @@
+//! The actuator's equations on the isothermal level (MODEL.md §4–6): valve flows, chamber
+//! pressures, leakage across the piston, friction and the piston's motion.
+//!
+//! State y = (x, v, p1, p2); see [`State`]. The end-stop mode machine that decides when
+//! dx/dt = dv/dt = 0 is data here ([`Mode`]); its events are handled by the driver
+//! ([`crate::simulation`]).
+
+use crate::orifice::OrificeLaw;
+use crate::params::ActuatorParams;
+use crate::valve::Openings;
+
+/// Named state of the isothermal level.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct State {
+    /// Piston position, x [m]; 0 at the left stop, L at the right.
+    pub x: f64,
+    /// Piston velocity, v = dx/dt [m/s].
+    pub v: f64,
+    /// Pressure in chamber 1 (pushes toward +x), p1 [Pa, absolute].
+    pub p1: f64,
+    /// Pressure in chamber 2, p2 [Pa, absolute].
+    pub p2: f64,
+}
+
+impl State {
+    /// Number of states.
+    pub const LEN: usize = 4;
+    /// Names of the states in solver order (also their CSV headers).
+    pub const NAMES: [&'static str; 4] = ["x", "v", "p1", "p2"];
+
+    /// The flat vector the solver sees.
+    #[inline]
+    pub fn to_array(self) -> [f64; 4] {
+        [self.x, self.v, self.p1, self.p2]
+    }
+
+    /// The named state of a flat vector.
+    #[inline]
+    pub fn from_array(y: &[f64; 4]) -> State {
+        State { x: y[0], v: y[1], p1: y[2], p2: y[3] }
+    }
+}
+
+/// Mode of the end-stop machine (MODEL.md §6).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Mode {
+    /// The piston moves freely: dx/dt = v, M·dv/dt = F_c − F_f(v) − F_load.
+    Free,
+    /// Resting at x = 0: dx/dt = dv/dt = 0.
+    AtLeftStop,
+    /// Resting at x = L: dx/dt = dv/dt = 0.
+    AtRightStop,
+}
+
+/// Mass flows into the two chambers [kg/s].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ChamberFlows {
+    /// Net flow into chamber 1, ṁ1.
+    pub chamber_1: f64,
+    /// Net flow into chamber 2, ṁ2.
+    pub chamber_2: f64,
+    /// Leakage from chamber 1 to chamber 2, G.
+    pub leakage: f64,
+}
+
+/// The actuator's equations, with every constant they need precomputed from
+/// [`ActuatorParams`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct Actuator {
+    pub params: ActuatorParams,
+    /// Orifice law of the valve paths.
+    pub orifice: OrificeLaw,
+    /// Piston area, A [m²].
+    pub area: f64,
+    /// R·T [J/kg].
+    rt: f64,
+    /// h³·π·D / (24·μ·R·T·l_s), so that G = k·(p1² − p2²) [kg/(s·Pa²)].
+    leakage_coefficient: f64,
+}
+
+impl Actuator {
+    /// Precomputes the constants of `params` (which should have passed
+    /// [`crate::params::Scenario::validate`]).
+    pub fn new(params: &ActuatorParams) -> Actuator {
+        let gas = &params.gas;
+        let rt = gas.gas_constant * gas.temperature;
+        let cyl = &params.cylinder;
+        let leak = &params.leakage;
+        let leakage_coefficient = leak.gap.powi(3) * std::f64::consts::PI * cyl.bore
+            / (24.0 * gas.viscosity * rt * leak.seal_length);
+        Actuator {
+            params: *params,
+            orifice: OrificeLaw::new(gas, params.valve.discharge_coefficient, params.valve.laminar_ratio),
+            area: cyl.area(),
+            rt,
+            leakage_coefficient,
+        }
+    }
+
+    /// Chamber volumes V1 = V01 + A·x, V2 = V02 + A·(L − x) [m³].
+    #[inline]
+    pub fn volumes(&self, x: f64) -> (f64, f64) {
+        let c = &self.params.cylinder;
+        (c.dead_volume_1 + self.area * x, c.dead_volume_2 + self.area * (c.stroke - x))
+    }
+
+    /// Air masses m_i = p_i·V_i/(R·T) in the chambers [kg].
+    pub fn masses(&self, s: &State) -> (f64, f64) {
+        let (v1, v2) = self.volumes(s.x);
+        (s.p1 * v1 / self.rt, s.p2 * v2 / self.rt)
+    }
+
+    /// Cylinder force F_c = (p1 − p2)·A [N].
+    #[inline]
+    pub fn cylinder_force(&self, s: &State) -> f64 {
+        (s.p1 - s.p2) * self.area
+    }
+
+    /// Net force on the piston before friction, F_net = F_c − F_load [N].
+    #[inline]
+    pub fn net_force(&self, s: &State) -> f64 {
+        self.cylinder_force(s) - self.params.load.force
+    }
+
+    /// Friction F_f(v) = c_v·v + F_C·tanh(v/v_s) [N] (MODEL.md §6, smoothed Coulomb).
+    #[inline]
+    pub fn friction(&self, v: f64) -> f64 {
+        let l = &self.params.load;
+        l.viscous_friction * v + l.coulomb_friction * (v / l.coulomb_smoothing_velocity).tanh()
+    }
+
+    /// Laminar leakage across the piston, G = h³·π·D·(p1² − p2²)/(24·μ·R·T·l_s) [kg/s],
+    /// positive from chamber 1 to chamber 2 (MODEL.md §5, paper eq. 7).
+    #[inline]
+    pub fn leakage(&self, p1: f64, p2: f64) -> f64 {
+        self.leakage_coefficient * (p1 * p1 - p2 * p2)
+    }
+
+    /// Net mass flows into the chambers for valve openings `o` (MODEL.md §4):
+    /// ṁ1 = q(ps, p1, a_s1) − q(p1, pa, a_e1) − G, ṁ2 = q(ps, p2, a_s2) − q(p2, pa, a_e2) + G.
+    #[inline]
+    pub fn chamber_flows(&self, p1: f64, p2: f64, o: &Openings) -> ChamberFlows {
+        let a = self.params.valve.max_area;
+        let t = self.params.gas.temperature;
+        let (ps, pa) = (self.params.sources.supply_pressure, self.params.sources.exhaust_pressure);
+        let q = |pu, pd, s: f64| if s == 0.0 { 0.0 } else { self.orifice.mass_flow(pu, pd, s * a, t) };
+        let g = self.leakage(p1, p2);
+        ChamberFlows {
+            chamber_1: q(ps, p1, o.supply_1) - q(p1, pa, o.exhaust_1) - g,
+            chamber_2: q(ps, p2, o.supply_2) - q(p2, pa, o.exhaust_2) + g,
+            leakage: g,
+        }
+    }
+
+    /// dy/dt of the isothermal level in `mode` with valve openings `o`:
+    ///
+    /// ```text
+    /// dp1/dt = (R·T·ṁ1 − p1·A·v)/V1      dp2/dt = (R·T·ṁ2 + p2·A·v)/V2
+    /// dx/dt = v,  M·dv/dt = F_c − F_f(v) − F_load      (free)
+    /// dx/dt = dv/dt = 0, v = 0 in the pressure equations  (at a stop)
+    /// ```
+    #[inline]
+    pub fn derivatives(&self, s: &State, o: &Openings, mode: Mode) -> State {
+        let flows = self.chamber_flows(s.p1, s.p2, o);
+        let (v1, v2) = self.volumes(s.x);
+        let (dx, dv, v) = match mode {
+            Mode::Free => {
+                let f = self.net_force(s) - self.friction(s.v);
+                (s.v, f / self.params.load.mass, s.v)
+            }
+            Mode::AtLeftStop | Mode::AtRightStop => (0.0, 0.0, 0.0),
+        };
+        let av = self.area * v;
+        State {
+            x: dx,
+            v: dv,
+            p1: (self.rt * flows.chamber_1 - s.p1 * av) / v1,
+            p2: (self.rt * flows.chamber_2 + s.p2 * av) / v2,
+        }
+    }
+
+    /// Mode at t = 0 (MODEL.md §6): x ≤ 0, v ≤ 0 and F_net ≤ F_C → at the left stop;
+    /// x ≥ L, v ≥ 0 and F_net ≥ −F_C → at the right stop; otherwise free.
+    pub fn initial_mode(&self, s: &State) -> Mode {
+        let f = self.net_force(s);
+        let fc = self.params.load.coulomb_friction;
+        if s.x <= 0.0 && s.v <= 0.0 && f <= fc {
+            Mode::AtLeftStop
+        } else if s.x >= self.params.cylinder.stroke && s.v >= 0.0 && f >= -fc {
+            Mode::AtRightStop
+        } else {
+            Mode::Free
+        }
+    }
+
+    /// The state and mode at t = 0: [`Actuator::initial_mode`], with x and v pinned at a stop.
+    /// A piston at a stop that moves into it (x ≤ 0 with v < 0, or x ≥ L with v > 0) but is
+    /// pushed away by more than F_C hits the stop at t = 0 (v = 0) and is free at once.
+    pub fn initial_state(&self, s: &State) -> (State, Mode) {
+        let stroke = self.params.cylinder.stroke;
+        let mode = self.initial_mode(s);
+        let into_stop = (s.x <= 0.0 && s.v < 0.0) || (s.x >= stroke && s.v > 0.0);
+        let s = match mode {
+            Mode::AtLeftStop => State { x: 0.0, v: 0.0, ..*s },
+            Mode::AtRightStop => State { x: stroke, v: 0.0, ..*s },
+            Mode::Free if into_stop => State { x: s.x.clamp(0.0, stroke), v: 0.0, ..*s },
+            Mode::Free => *s,
+        };
+        (s, mode)
+    }
+
+    /// Whether a piston resting in `mode` is released by the net force of state `s`:
+    /// at the left stop when F_net > F_C, at the right stop when F_net < −F_C.
+    pub fn releases(&self, s: &State, mode: Mode) -> bool {
+        self.release_margin(s, mode) > 0.0
+    }
+
+    /// Root function of the release event: F_net − F_C at the left stop, −F_C − F_net at the
+    /// right stop (positive means released); −∞ when free.
+    #[inline]
+    pub fn release_margin(&self, s: &State, mode: Mode) -> f64 {
+        let f = self.net_force(s);
+        let fc = self.params.load.coulomb_friction;
+        match mode {
+            Mode::AtLeftStop => f - fc,
+            Mode::AtRightStop => -fc - f,
+            Mode::Free => f64::NEG_INFINITY,
+        }
+    }
+
+    /// Typical magnitudes of the states (stroke, 1 m/s, supply pressure), used to scale the
+    /// absolute tolerance.
+    pub fn state_scales(&self) -> [f64; 4] {
+        let ps = self.params.sources.supply_pressure.max(self.params.sources.exhaust_pressure);
+        [self.params.cylinder.stroke, 1.0, ps, ps]
+    }
+}

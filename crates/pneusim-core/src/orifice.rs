@@ -1,0 +1,162 @@
+//! Compressible mass flow through a restriction (MODEL.md §2; paper eq. 2–3; Richer &
+//! Hurmuzlu 2000, eq. 4–5).
+//!
+//! With r = p_low/p_high, the flow from the high to the low pressure node is
+//!
+//! ```text
+//! q = Cq · a · p_high · Cm(r) / √T_up
+//! Cm(r) = C1                                   r ≤ b          (choked)
+//!       = C2 · √( r^(2/γ) − r^((γ+1)/γ) )      b < r ≤ r_lam  (subsonic)
+//!       = Cm(r_lam) · (1 − r)/(1 − r_lam)      r_lam < r ≤ 1  (laminar)
+//! ```
+//!
+//! The laminar branch is not in the paper: the subsonic branch has an infinite slope at
+//! r → 1, which makes the equations stiff and chatter near equal pressures. Above r_lam the
+//! law is replaced by the straight line through Cm(r_lam) and Cm(1) = 0, so Cm stays
+//! continuous (ISO 6358-3 uses the same device).
+//!
+//! The paper writes p in bar in eq. 2 and swaps the two branch conditions; here p is in Pa and
+//! the flow is choked when the downstream/upstream ratio is *below* b.
+
+use crate::gas::FlowConstants;
+use crate::params::Gas;
+
+/// The orifice law of one gas and one discharge coefficient, with its branch constants.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct OrificeLaw {
+    /// Discharge coefficient, Cq [–].
+    pub discharge_coefficient: f64,
+    /// C1, C2, b of the gas.
+    pub constants: FlowConstants,
+    /// Start of the laminar branch, r_lam [–].
+    pub laminar_ratio: f64,
+    /// Cm(r_lam) / (1 − r_lam): slope of the laminar branch.
+    laminar_slope: f64,
+}
+
+impl OrificeLaw {
+    /// The law for `gas`, discharge coefficient Cq and laminar ratio r_lam (b < r_lam < 1).
+    pub fn new(gas: &Gas, discharge_coefficient: f64, laminar_ratio: f64) -> Self {
+        let constants = FlowConstants::new(gas);
+        let cm_lam = subsonic(&constants, laminar_ratio);
+        OrificeLaw {
+            discharge_coefficient,
+            constants,
+            laminar_ratio,
+            laminar_slope: cm_lam / (1.0 - laminar_ratio),
+        }
+    }
+
+    /// Flow function Cm(r) for a pressure ratio r = p_low/p_high ∈ [0, 1] [√(kg·K/J)].
+    #[inline]
+    pub fn flow_function(&self, r: f64) -> f64 {
+        let k = &self.constants;
+        if r <= k.critical_ratio {
+            k.choked
+        } else if r <= self.laminar_ratio {
+            subsonic(k, r)
+        } else {
+            self.laminar_slope * (1.0 - r)
+        }
+    }
+
+    /// Signed mass flow from node u to node d [kg/s] through geometric area `area` [m²],
+    /// node pressures `p_up`, `p_down` [Pa], upstream gas temperature `temperature` [K] of the
+    /// actual flow direction. Positive when p_up > p_down.
+    #[inline]
+    pub fn mass_flow(&self, p_up: f64, p_down: f64, area: f64, temperature: f64) -> f64 {
+        if area == 0.0 {
+            return 0.0;
+        }
+        let c = self.discharge_coefficient * area / temperature.sqrt();
+        if p_up >= p_down {
+            c * p_up * self.flow_function(p_down / p_up)
+        } else {
+            -c * p_down * self.flow_function(p_up / p_down)
+        }
+    }
+}
+
+/// C2·√(r^(2/γ) − r^((γ+1)/γ)), evaluated with one `powf`: with s = r^(1/γ),
+/// r^(2/γ) = s² and r^((γ+1)/γ) = r·s.
+#[inline]
+fn subsonic(k: &FlowConstants, r: f64) -> f64 {
+    let s = r.powf(k.inv_gamma);
+    k.subsonic * (s * s - r * s).max(0.0).sqrt()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    fn law() -> OrificeLaw {
+        let gas = Gas { gas_constant: 287.05, heat_capacity_ratio: 1.4, temperature: 293.15, viscosity: 1.81e-5 };
+        OrificeLaw::new(&gas, 0.7, 0.999)
+    }
+
+    #[test]
+    fn choked_flow_known_value() {
+        // q = Cq·a·p_u·C1/√T = 0.7 · 10 mm² · 6 bar · 0.0404149 / √293.15
+        let q = law().mass_flow(6e5, 1e5, 10e-6, 293.15);
+        let expected = 0.7 * 10e-6 * 6e5 * 0.040414899585753276 / 293.15f64.sqrt();
+        assert!((q - expected).abs() < 1e-12, "q = {q}, expected {expected}");
+        assert!((q - 9.9139e-3).abs() < 1e-6, "q = {q} kg/s");
+    }
+
+    #[test]
+    fn subsonic_known_value() {
+        // r = 0.8: Cm = C2 √(0.8^(2/1.4) − 0.8^(2.4/1.4)), computed by hand.
+        let l = law();
+        let r: f64 = 0.8;
+        let expected = 0.15616015967964517 * (r.powf(2.0 / 1.4) - r.powf(2.4 / 1.4)).sqrt();
+        assert!((l.flow_function(r) - expected).abs() < 1e-14);
+        assert!((expected - 0.0337).abs() < 1e-3);
+    }
+
+    #[test]
+    fn continuous_at_critical_ratio_and_laminar_ratio() {
+        let l = law();
+        let b = l.constants.critical_ratio;
+        let below = l.flow_function(b - 1e-12);
+        let above = l.flow_function(b + 1e-12);
+        assert!((below - above).abs() < 1e-8, "Cm jumps at b: {below} vs {above}");
+        let r = l.laminar_ratio;
+        let below = l.flow_function(r - 1e-12);
+        let above = l.flow_function(r + 1e-12);
+        assert!((below - above).abs() < 1e-8, "Cm jumps at r_lam: {below} vs {above}");
+        assert_eq!(l.flow_function(1.0), 0.0);
+    }
+
+    #[test]
+    fn closed_path_and_equal_pressures_give_zero() {
+        let l = law();
+        assert_eq!(l.mass_flow(6e5, 1e5, 0.0, 293.15), 0.0);
+        assert_eq!(l.mass_flow(3e5, 3e5, 10e-6, 293.15), 0.0);
+    }
+
+    proptest! {
+        #[test]
+        fn antisymmetric(pu in 1e3f64..1e7, pd in 1e3f64..1e7, a in 0.0f64..1e-4) {
+            let l = law();
+            let q1 = l.mass_flow(pu, pd, a, 293.15);
+            let q2 = l.mass_flow(pd, pu, a, 293.15);
+            prop_assert!((q1 + q2).abs() <= 1e-15 * q1.abs().max(1e-30));
+        }
+
+        #[test]
+        fn monotone_in_pressure_difference(pd in 1e4f64..1e6, d1 in 0.0f64..5e5, d2 in 0.0f64..5e5) {
+            // With p_down fixed, q grows with p_up.
+            let l = law();
+            let (lo, hi) = if d1 <= d2 { (d1, d2) } else { (d2, d1) };
+            let q_lo = l.mass_flow(pd + lo, pd, 10e-6, 293.15);
+            let q_hi = l.mass_flow(pd + hi, pd, 10e-6, 293.15);
+            prop_assert!(q_hi >= q_lo - 1e-18, "q({}) = {} > q({}) = {}", lo, q_lo, hi, q_hi);
+            // With p_up fixed, q falls as p_down rises.
+            let pu = 7e5;
+            let q_a = l.mass_flow(pu, pu - hi, 10e-6, 293.15);
+            let q_b = l.mass_flow(pu, pu - lo, 10e-6, 293.15);
+            prop_assert!(q_a >= q_b - 1e-18);
+        }
+    }
+}

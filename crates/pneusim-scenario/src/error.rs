@@ -1,0 +1,211 @@
+//! Errors of scenario files: one [`Diagnostic`] per problem, each naming the key, the value as
+//! written, what is allowed and (where known) the line.
+
+use thiserror::Error;
+
+use crate::units::ValueError;
+
+/// A scenario file that could not be read. Holds every problem found, in file order.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum ScenarioError {
+    /// The text is not valid TOML (only the first syntax error is reported).
+    #[error("{0}")]
+    Syntax(Diagnostic),
+    /// The text is TOML, but one or more keys or values are not allowed.
+    #[error("{}", join_lines(.0))]
+    Invalid(Vec<Diagnostic>),
+}
+
+fn join_lines(d: &[Diagnostic]) -> String {
+    d.iter().map(Diagnostic::to_string).collect::<Vec<_>>().join("\n")
+}
+
+impl ScenarioError {
+    /// Every problem found, in file order (problems without a line come last), so that a front
+    /// end can print each with the file name: `{file}:{line}: {problem}`.
+    pub fn diagnostics(&self) -> &[Diagnostic] {
+        match self {
+            ScenarioError::Syntax(d) => std::slice::from_ref(d),
+            ScenarioError::Invalid(v) => v,
+        }
+    }
+}
+
+/// One problem in a scenario file, with its location.
+///
+/// Displays as `line 7: cylinder.bore = "6 bar": wrong unit …`; the `line N: ` prefix is left
+/// out when the line is unknown (for example a default value that breaks a cross-field rule).
+#[derive(Debug, Clone, PartialEq, Error)]
+#[error("{}{problem}", line_prefix(*.line))]
+pub struct Diagnostic {
+    /// 1-based line of the offending value (or key, for unknown keys), if known.
+    pub line: Option<usize>,
+    /// 1-based column (in characters) of the same, if known.
+    pub column: Option<usize>,
+    /// What is wrong.
+    pub problem: Problem,
+}
+
+fn line_prefix(line: Option<usize>) -> String {
+    line.map(|l| format!("line {l}: ")).unwrap_or_default()
+}
+
+impl Diagnostic {
+    /// The dotted key the problem is about (e.g. `cylinder.bore`, `command[2].u`), if any.
+    pub fn key(&self) -> Option<&str> {
+        self.problem.key()
+    }
+}
+
+/// What is wrong with a scenario file. Keys are dotted (`cylinder.bore`, `command[2].u`,
+/// 1-based command index); values are as written in the file (`"6 bar"`, `-2`).
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum Problem {
+    /// The TOML parser rejected the text.
+    #[error("TOML syntax error: {message}")]
+    Syntax {
+        /// The parser's message.
+        message: String,
+    },
+    /// A top-level table or key that scenario files do not have.
+    #[error("unknown section `{section}`{}; allowed: {allowed}", did_you_mean(.suggestion))]
+    UnknownSection {
+        /// Name as written.
+        section: String,
+        /// Closest allowed name, if one is close.
+        suggestion: Option<String>,
+        /// Allowed top-level names.
+        allowed: String,
+    },
+    /// A key that its section does not have.
+    #[error("unknown key `{key}`{}; allowed in this section: {allowed}", did_you_mean(.suggestion))]
+    UnknownKey {
+        /// Dotted key as written.
+        key: String,
+        /// Closest allowed dotted key, if one is close.
+        suggestion: Option<String>,
+        /// Allowed keys of the section.
+        allowed: String,
+    },
+    /// A section or command that is not a table, or a `command` that is not an array of tables.
+    #[error("{key} = {value}: expected {expected}, found {found}")]
+    WrongStructure {
+        /// Dotted key.
+        key: String,
+        /// Value as written.
+        value: String,
+        /// What was expected, e.g. "a table `[cylinder]`".
+        expected: String,
+        /// TOML type found.
+        found: &'static str,
+    },
+    /// A number with a unit that could not be read (wrong type, unit, number; NaN, inf).
+    #[error("{key} = {value}: {error}")]
+    BadValue {
+        /// Dotted key.
+        key: String,
+        /// Value as written.
+        value: String,
+        /// Why it could not be read.
+        error: ValueError,
+    },
+    /// A key that takes a string got another type.
+    #[error("{key} = {value}: expected a string{}, found {found}", choices(.allowed))]
+    NotAString {
+        /// Dotted key.
+        key: String,
+        /// Value as written.
+        value: String,
+        /// TOML type found.
+        found: &'static str,
+        /// The allowed strings, empty for free text.
+        allowed: String,
+    },
+    /// A string that is not one of the allowed names (method, port connection).
+    #[error("{key} = {value}: not allowed; expected one of {allowed}")]
+    UnknownChoice {
+        /// Dotted key.
+        key: String,
+        /// Value as written.
+        value: String,
+        /// The allowed strings.
+        allowed: String,
+    },
+    /// A gauge pressure where only an absolute one makes sense (`exhaust.pressure`, the
+    /// reference of gauge pressures).
+    #[error("{key} = {value}: must be an absolute pressure (it is the reference of gauge pressures)")]
+    GaugeNotAllowed {
+        /// Dotted key.
+        key: String,
+        /// Value as written.
+        value: String,
+    },
+    /// A value outside its range, or breaking a rule that ties parameters together (reported
+    /// by `Scenario::validate` of the core).
+    #[error("{key} = {value}: out of range; expected {allowed}")]
+    OutOfRange {
+        /// Dotted key.
+        key: String,
+        /// Value as written, or the value used (with "(default)") if the file does not give it.
+        value: String,
+        /// What is allowed.
+        allowed: String,
+    },
+    /// A command without `t`, `when_position_above` or `when_position_below`.
+    #[error("{key}: no trigger; give exactly one of `t`, `when_position_above`, `when_position_below`")]
+    MissingTrigger {
+        /// The command, e.g. `command[2]`.
+        key: String,
+    },
+    /// A command with more than one trigger.
+    #[error("{key}: {} triggers ({}); give exactly one of `t`, `when_position_above`, `when_position_below`", .triggers.len(), .triggers.join(", "))]
+    MultipleTriggers {
+        /// The command, e.g. `command[2]`.
+        key: String,
+        /// The triggers given.
+        triggers: Vec<&'static str>,
+    },
+    /// A command without `u`, `port_1` or `port_2`.
+    #[error("{key}: no action; give either `u` or one or both of `port_1`, `port_2`")]
+    MissingAction {
+        /// The command, e.g. `command[2]`.
+        key: String,
+    },
+    /// A command with both a spool command `u` and port connections.
+    #[error("{key}: both `u` and {ports}; give either `u` or port connections, not both")]
+    ConflictingAction {
+        /// The command, e.g. `command[2]`.
+        key: String,
+        /// The port keys given, e.g. "`port_1`".
+        ports: String,
+    },
+}
+
+fn did_you_mean(s: &Option<String>) -> String {
+    s.as_ref().map(|s| format!(" (did you mean `{s}`?)")).unwrap_or_default()
+}
+
+fn choices(allowed: &str) -> String {
+    if allowed.is_empty() { String::new() } else { format!(" (one of {allowed})") }
+}
+
+impl Problem {
+    /// The dotted key the problem is about, if any.
+    pub fn key(&self) -> Option<&str> {
+        match self {
+            Problem::Syntax { .. } => None,
+            Problem::UnknownSection { section, .. } => Some(section),
+            Problem::UnknownKey { key, .. }
+            | Problem::WrongStructure { key, .. }
+            | Problem::BadValue { key, .. }
+            | Problem::NotAString { key, .. }
+            | Problem::UnknownChoice { key, .. }
+            | Problem::GaugeNotAllowed { key, .. }
+            | Problem::OutOfRange { key, .. }
+            | Problem::MissingTrigger { key }
+            | Problem::MultipleTriggers { key, .. }
+            | Problem::MissingAction { key }
+            | Problem::ConflictingAction { key, .. } => Some(key),
+        }
+    }
+}

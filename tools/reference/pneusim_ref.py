@@ -1,0 +1,715 @@
+#!/usr/bin/env python3
+"""Independent SciPy reference implementation of the pneusim actuator model.
+
+Implements /work/shared/MODEL.md sections 1-12 (isothermal level only):
+orifice law (§2), ideal valve (§3), chambers (§4), leakage (§5), piston
+mechanics with the three-mode end-stop machine (§6), commands (§7), CSV
+output (§8), defaults (§9) and the scenario TOML format (§11).
+
+It was written without looking at the Rust code, to cross-check it.
+
+Usage:
+    python3 pneusim_ref.py SCENARIO.toml --out OUT.csv [--method LSODA|Radau|BDF]
+                           [--rtol 1e-10] [--atol-scale RTOL]
+    python3 pneusim_ref.py SCENARIO.toml --time N     # timing only
+
+State y = (x, v, p1, p2), SI units, absolute pressures.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import re
+import statistics
+import sys
+import time
+import tomllib
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+# ---------------------------------------------------------------------------
+# Units
+# ---------------------------------------------------------------------------
+
+PSI = 6894.757293168361
+
+# unit string (normalised) -> (dimension, factor, offset)
+_UNITS: dict[str, tuple[str, float, float]] = {}
+
+
+def _u(dim: str, factor: float, *names: str, offset: float = 0.0) -> None:
+    for n in names:
+        _UNITS[n] = (dim, factor, offset)
+
+
+_u("pressure", 1.0, "Pa")
+_u("pressure", 1e3, "kPa")
+_u("pressure", 1e6, "MPa")
+_u("pressure", 1e5, "bar")
+_u("pressure", 1e2, "mbar", "hPa")
+_u("pressure", PSI, "psi")
+_u("length", 1.0, "m")
+_u("length", 1e-2, "cm")
+_u("length", 1e-3, "mm")
+_u("length", 1e-6, "um")
+_u("area", 1.0, "m^2", "m2")
+_u("area", 1e-4, "cm^2", "cm2")
+_u("area", 1e-6, "mm^2", "mm2")
+_u("volume", 1.0, "m^3", "m3")
+_u("volume", 1e-6, "cm^3", "cm3", "ml")
+_u("volume", 1e-9, "mm^3", "mm3")
+_u("volume", 1e-3, "l", "L", "dm^3", "dm3")
+_u("mass", 1.0, "kg")
+_u("mass", 1e-3, "g")
+_u("time", 1.0, "s")
+_u("time", 1e-3, "ms")
+_u("force", 1.0, "N")
+_u("force", 1e3, "kN")
+_u("damping", 1.0, "N*s/m", "Ns/m", "N/(m/s)")
+_u("velocity", 1.0, "m/s")
+_u("velocity", 1e-2, "cm/s")
+_u("velocity", 1e-3, "mm/s")
+_u("temperature", 1.0, "K")
+_u("temperature", 1.0, "degC", "C", offset=273.15)
+_u("gas_constant", 1.0, "J/(kg*K)", "J/kg/K", "J/(K*kg)")
+_u("viscosity", 1.0, "Pa*s", "Pas")
+_u("viscosity", 1e-3, "mPa*s")
+
+
+def _normalise_unit(s: str) -> str:
+    s = s.strip()
+    for a, b in (("·", "*"), ("⋅", "*"), ("×", "*"), ("µ", "u"), ("μ", "u"),
+                 ("²", "^2"), ("³", "^3"), ("°C", "degC"), ("℃", "degC"), (" ", "")):
+        s = s.replace(a, b)
+    return s
+
+
+class ScenarioError(ValueError):
+    pass
+
+
+_NUM_RE = re.compile(r"^\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*(.*?)\s*$")
+
+
+def parse_quantity(value, dim: str, where: str, exhaust_pressure: float | None = None) -> float:
+    """Return the SI value of a TOML number or unit string of dimension `dim`."""
+    if isinstance(value, bool):
+        raise ScenarioError(f"{where}: expected a number or a string with a unit, got {value!r}")
+    if isinstance(value, (int, float)):
+        v = float(value)
+    elif isinstance(value, str):
+        m = _NUM_RE.match(value)
+        if not m:
+            raise ScenarioError(f"{where}: cannot parse {value!r} as a quantity")
+        num = float(m.group(1))
+        unit = _normalise_unit(m.group(2))
+        gauge = False
+        gm = re.match(r"^(.*)\((g|gauge)\)$", unit)
+        if gm:
+            unit = gm.group(1)
+            gauge = True
+        if unit == "":
+            v = num
+        else:
+            if unit not in _UNITS:
+                raise ScenarioError(f"{where}: unknown unit {m.group(2)!r} in {value!r}")
+            udim, fac, off = _UNITS[unit]
+            if udim != dim:
+                raise ScenarioError(
+                    f"{where}: unit {m.group(2)!r} is a {udim}, expected a {dim} (value {value!r})")
+            v = num * fac + off
+        if gauge:
+            if dim != "pressure":
+                raise ScenarioError(f"{where}: gauge marker only allowed on pressures ({value!r})")
+            if exhaust_pressure is None:
+                raise ScenarioError(f"{where}: gauge pressure not allowed here ({value!r})")
+            v += exhaust_pressure
+    else:
+        raise ScenarioError(f"{where}: expected a number or a string with a unit, got {value!r}")
+    if not math.isfinite(v):
+        raise ScenarioError(f"{where}: value {value!r} is not finite")
+    return v
+
+
+# ---------------------------------------------------------------------------
+# Parameters (MODEL.md §9)
+# ---------------------------------------------------------------------------
+
+# section -> key -> (dimension, default SI)
+SCHEMA: dict[str, dict[str, tuple[str, float]]] = {
+    "gas": {
+        "gas_constant": ("gas_constant", 287.05),
+        "heat_capacity_ratio": ("dimensionless", 1.4),
+        "temperature": ("temperature", 293.15),
+        "viscosity": ("viscosity", 1.81e-5),
+    },
+    "supply": {"pressure": ("pressure", 6e5)},
+    "exhaust": {"pressure": ("pressure", 1e5)},
+    "valve": {
+        "max_area": ("area", 10e-6),
+        "discharge_coefficient": ("dimensionless", 0.7),
+        "laminar_ratio": ("dimensionless", 0.999),
+    },
+    "cylinder": {
+        "bore": ("length", 25e-3),
+        "stroke": ("length", 0.3),
+        "dead_volume_1": ("volume", 5e-6),
+        "dead_volume_2": ("volume", 5e-6),
+    },
+    "load": {
+        "mass": ("mass", 2.0),
+        "viscous_friction": ("damping", 10.0),
+        "coulomb_friction": ("force", 10.0),
+        "coulomb_smoothing_velocity": ("velocity", 1e-3),
+        "force": ("force", 0.0),
+    },
+    "leakage": {"gap": ("length", 10e-6), "seal_length": ("length", 5e-3)},
+    "initial": {
+        "position": ("length", 0.0),
+        "velocity": ("velocity", 0.0),
+        "p1": ("pressure", 1e5),
+        "p2": ("pressure", 1e5),
+    },
+    "simulation": {"duration": ("time", 0.5), "output_interval": ("time", 1e-4)},
+}
+
+# string-valued keys of later levels: accepted only at their isothermal/orifice value
+STRING_KEYS = {("thermodynamics", "model"): "isothermal", ("valve", "flow_model"): "orifice"}
+
+FREE, LEFT, RIGHT = 0, 1, 2
+MODE_NAMES = {FREE: "free", LEFT: "at_left_stop", RIGHT: "at_right_stop"}
+
+
+@dataclass
+class Command:
+    index: int
+    trigger: str          # "t" | "above" | "below"
+    value: float          # time (s) or position (m)
+    u: float | None = None
+    port_1: str | None = None
+    port_2: str | None = None
+
+    def describe(self) -> str:
+        trig = {"t": "t =", "above": "x >=", "below": "x <="}[self.trigger]
+        act = f"u={self.u}" if self.u is not None else \
+            ", ".join(f"{k}={v}" for k, v in (("port_1", self.port_1), ("port_2", self.port_2)) if v)
+        return f"#{self.index} ({trig} {self.value:g}: {act})"
+
+
+@dataclass
+class Scenario:
+    p: dict[str, float]          # flat "section.key" -> SI value
+    commands: list[Command]
+    name: str = ""
+    description: str = ""
+    warnings: list[str] = field(default_factory=list)
+
+    def __getitem__(self, k: str) -> float:
+        return self.p[k]
+
+
+def load_scenario(path: str, strict: bool = False) -> Scenario:
+    with open(path, "rb") as f:
+        data = tomllib.load(f)
+    return scenario_from_dict(data, strict=strict)
+
+
+def scenario_from_dict(data: dict, strict: bool = False) -> Scenario:
+    warnings: list[str] = []
+
+    def unknown(msg: str) -> None:
+        if strict:
+            raise ScenarioError(msg)
+        warnings.append(msg)
+
+    p: dict[str, float] = {}
+    for sec, keys in SCHEMA.items():
+        for k, (_dim, dflt) in keys.items():
+            p[f"{sec}.{k}"] = dflt
+    name = str(data.get("name", ""))
+    description = str(data.get("description", ""))
+
+    # exhaust pressure first (needed for gauge pressures)
+    raw_exh = data.get("exhaust", {}).get("pressure") if isinstance(data.get("exhaust"), dict) else None
+    if raw_exh is not None:
+        p["exhaust.pressure"] = parse_quantity(raw_exh, "pressure", "exhaust.pressure")
+
+    for sec, body in data.items():
+        if sec in ("name", "description"):
+            continue
+        if sec == "command":
+            continue
+        if not isinstance(body, dict):
+            unknown(f"unknown top-level key {sec!r}")
+            continue
+        for k, val in body.items():
+            if (sec, k) in STRING_KEYS:
+                if val != STRING_KEYS[(sec, k)]:
+                    raise ScenarioError(
+                        f"{sec}.{k} = {val!r}: this reference implements only "
+                        f"{STRING_KEYS[(sec, k)]!r}")
+                continue
+            if sec not in SCHEMA or k not in SCHEMA[sec]:
+                unknown(f"unknown key {sec}.{k} (ignored)")
+                continue
+            dim = SCHEMA[sec][k][0]
+            where = f"{sec}.{k}"
+            exh = p["exhaust.pressure"] if dim == "pressure" and where != "exhaust.pressure" else None
+            p[where] = parse_quantity(val, dim, where, exhaust_pressure=exh)
+
+    # minimal validation
+    for k in ("load.mass", "cylinder.bore", "cylinder.stroke", "simulation.duration",
+              "supply.pressure", "exhaust.pressure", "gas.temperature", "initial.p1",
+              "initial.p2", "simulation.output_interval", "gas.gas_constant",
+              "load.coulomb_smoothing_velocity", "gas.viscosity"):
+        if not p[k] > 0:
+            raise ScenarioError(f"{k} = {p[k]!r}: must be > 0")
+    for k in ("cylinder.dead_volume_1", "cylinder.dead_volume_2", "leakage.gap", "valve.max_area",
+              "load.viscous_friction", "load.coulomb_friction"):
+        if p[k] < 0:
+            raise ScenarioError(f"{k} = {p[k]!r}: must be >= 0")
+    if p["leakage.gap"] > 0 and not p["leakage.seal_length"] > 0:
+        raise ScenarioError("leakage.seal_length must be > 0 when leakage.gap > 0")
+    if not (0 <= p["initial.position"] <= p["cylinder.stroke"]):
+        raise ScenarioError(f"initial.position = {p['initial.position']!r}: must lie in [0, stroke]")
+    if p["simulation.output_interval"] > p["simulation.duration"]:
+        raise ScenarioError("simulation.output_interval must not exceed simulation.duration")
+    if not p["gas.heat_capacity_ratio"] > 1:
+        raise ScenarioError("gas.heat_capacity_ratio must be > 1")
+    if not (0 < p["valve.laminar_ratio"] <= 1):
+        raise ScenarioError("valve.laminar_ratio must be in (0, 1]")
+
+    cmds: list[Command] = []
+    raw_cmds = data.get("command", [])
+    if not isinstance(raw_cmds, list):
+        raise ScenarioError("command must be an array of tables ([[command]])")
+    for i, c in enumerate(raw_cmds):
+        where = f"command[{i}]"
+        trig = [k for k in ("t", "when_position_above", "when_position_below") if k in c]
+        if len(trig) != 1:
+            raise ScenarioError(f"{where}: needs exactly one trigger (t, when_position_above, "
+                                f"when_position_below), has {trig}")
+        tk = trig[0]
+        if tk == "t":
+            val = parse_quantity(c["t"], "time", f"{where}.t")
+            if val < 0:
+                raise ScenarioError(f"{where}.t = {val}: must be >= 0")
+            kind = "t"
+        else:
+            val = parse_quantity(c[tk], "length", f"{where}.{tk}")
+            kind = "above" if tk == "when_position_above" else "below"
+        cmd = Command(i, kind, val)
+        if "u" in c:
+            if "port_1" in c or "port_2" in c:
+                raise ScenarioError(f"{where}: either u or port_1/port_2, not both")
+            u = parse_quantity(c["u"], "dimensionless", f"{where}.u")
+            if not -1 <= u <= 1:
+                raise ScenarioError(f"{where}.u = {u}: must be in [-1, 1]")
+            cmd.u = u
+        else:
+            for pk in ("port_1", "port_2"):
+                if pk in c:
+                    if c[pk] not in ("supply", "exhaust", "closed"):
+                        raise ScenarioError(f"{where}.{pk} = {c[pk]!r}: must be supply, exhaust or closed")
+                    setattr(cmd, pk, c[pk])
+            if cmd.port_1 is None and cmd.port_2 is None:
+                raise ScenarioError(f"{where}: needs u or port_1/port_2")
+        for k in c:
+            if k not in ("t", "when_position_above", "when_position_below", "u", "port_1", "port_2"):
+                unknown(f"{where}: unknown key {k!r} (ignored)")
+        cmds.append(cmd)
+
+    return Scenario(p, cmds, name, description, warnings)
+
+
+# ---------------------------------------------------------------------------
+# Model equations
+# ---------------------------------------------------------------------------
+
+class Model:
+    def __init__(self, sc: Scenario):
+        p = sc.p
+        self.R = R = p["gas.gas_constant"]
+        self.gamma = g = p["gas.heat_capacity_ratio"]
+        self.T = T = p["gas.temperature"]
+        self.mu = p["gas.viscosity"]
+        self.ps = p["supply.pressure"]
+        self.pa = p["exhaust.pressure"]
+        self.a_max = p["valve.max_area"]
+        self.Cq = p["valve.discharge_coefficient"]
+        self.r_lam = p["valve.laminar_ratio"]
+        self.D = D = p["cylinder.bore"]
+        self.L = p["cylinder.stroke"]
+        self.V01 = p["cylinder.dead_volume_1"]
+        self.V02 = p["cylinder.dead_volume_2"]
+        self.M = p["load.mass"]
+        self.cv = p["load.viscous_friction"]
+        self.FC = p["load.coulomb_friction"]
+        self.vs = p["load.coulomb_smoothing_velocity"]
+        self.Fload = p["load.force"]
+        h = p["leakage.gap"]
+        ls = p["leakage.seal_length"]
+        self.A = math.pi * D * D / 4.0
+        self.C1 = math.sqrt(g / R * (2.0 / (g + 1.0)) ** ((g + 1.0) / (g - 1.0)))
+        self.C2 = math.sqrt(2.0 * g / (R * (g - 1.0)))
+        self.b = (2.0 / (g + 1.0)) ** (g / (g - 1.0))
+        self.e1 = 2.0 / g
+        self.e2 = (g + 1.0) / g
+        self.Cm_lam = self._cm_nolam(self.r_lam)
+        self.kG = (h ** 3 * math.pi * D / (24.0 * self.mu * R * T * ls)) if h > 0 else 0.0
+        self.sqrtT = math.sqrt(T)
+        self.RT = R * T
+
+    # --- §2 -----------------------------------------------------------------
+    def _cm_nolam(self, r: float) -> float:
+        if r <= self.b:
+            return self.C1
+        val = r ** self.e1 - r ** self.e2
+        return self.C2 * math.sqrt(val) if val > 0 else 0.0
+
+    def Cm(self, r: float) -> float:
+        if r <= self.b:
+            return self.C1
+        if r <= self.r_lam:
+            val = r ** self.e1 - r ** self.e2
+            return self.C2 * math.sqrt(val) if val > 0 else 0.0
+        return self.Cm_lam * (1.0 - r) / (1.0 - self.r_lam)
+
+    def q(self, pu: float, pd: float, a: float) -> float:
+        """Signed mass flow u -> d through geometric area a (kg/s)."""
+        if a == 0.0:
+            return 0.0
+        if pu >= pd:
+            if pu <= 0.0:
+                return 0.0
+            return self.Cq * a * pu * self.Cm(pd / pu) / self.sqrtT
+        if pd <= 0.0:
+            return 0.0
+        return -self.Cq * a * pd * self.Cm(pu / pd) / self.sqrtT
+
+    # --- §3 -----------------------------------------------------------------
+    def areas_for(self, cmd: Command, areas: tuple) -> tuple:
+        a_s1, a_e1, a_s2, a_e2 = areas
+        am = self.a_max
+        if cmd.u is not None:
+            u = cmd.u
+            return (am * max(u, 0.0), am * max(-u, 0.0), am * max(-u, 0.0), am * max(u, 0.0))
+        conn = {"supply": (am, 0.0), "exhaust": (0.0, am), "closed": (0.0, 0.0)}
+        if cmd.port_1 is not None:
+            a_s1, a_e1 = conn[cmd.port_1]
+        if cmd.port_2 is not None:
+            a_s2, a_e2 = conn[cmd.port_2]
+        return (a_s1, a_e1, a_s2, a_e2)
+
+    # --- §4, §5 -------------------------------------------------------------
+    def leak(self, p1: float, p2: float) -> float:
+        return self.kG * (p1 * p1 - p2 * p2)
+
+    def mdots(self, p1: float, p2: float, areas: tuple) -> tuple[float, float]:
+        a_s1, a_e1, a_s2, a_e2 = areas
+        G = self.leak(p1, p2)
+        m1 = self.q(self.ps, p1, a_s1) - self.q(p1, self.pa, a_e1) - G
+        m2 = self.q(self.ps, p2, a_s2) - self.q(p2, self.pa, a_e2) + G
+        return m1, m2
+
+    def friction(self, v: float) -> float:
+        return self.cv * v + self.FC * math.tanh(v / self.vs)
+
+    def make_rhs(self, areas: tuple, mode: int):
+        A, L, V01, V02, RT, M = self.A, self.L, self.V01, self.V02, self.RT, self.M
+        Fload = self.Fload
+        mdots, friction = self.mdots, self.friction
+        free = mode == FREE
+
+        def rhs(t, y):
+            x, v, p1, p2 = y[0], y[1], y[2], y[3]
+            m1, m2 = mdots(p1, p2, areas)
+            V1 = V01 + A * x
+            V2 = V02 + A * (L - x)
+            if free:
+                dp1 = (RT * m1 - p1 * A * v) / V1
+                dp2 = (RT * m2 + p2 * A * v) / V2
+                dv = ((p1 - p2) * A - friction(v) - Fload) / M
+                return [v, dv, dp1, dp2]
+            return [0.0, 0.0, RT * m1 / V1, RT * m2 / V2]
+
+        return rhs
+
+    def fnet(self, y) -> float:
+        return (y[2] - y[3]) * self.A - self.Fload
+
+
+# ---------------------------------------------------------------------------
+# Simulation with the §6 mode machine and §7 commands
+# ---------------------------------------------------------------------------
+
+@dataclass
+class Segment:
+    t0: float
+    t1: float
+    sol: object           # OdeSolution
+    mode: int
+
+
+@dataclass
+class Result:
+    model: Model
+    segments: list[Segment]
+    events: list[tuple[float, str]]
+    t_end: float
+    nfev: int = 0
+
+
+def _event(fun, direction: float):
+    fun.terminal = True
+    fun.direction = direction
+    return fun
+
+
+def simulate(sc: Scenario, method: str = "LSODA", rtol: float = 1e-10,
+             atol_scale: float | None = None, t_end: float | None = None,
+             max_step: float = np.inf) -> Result:
+    m = Model(sc)
+    if atol_scale is None:
+        atol_scale = rtol
+    atol = atol_scale * np.array([m.L, 1.0, m.ps, m.ps])
+    dt = sc["simulation.output_interval"]
+    n_out = int(round(sc["simulation.duration"] / dt))
+    if t_end is None:
+        t_end = max(sc["simulation.duration"], n_out * dt)
+
+    cmds = sc.commands
+    fired = [False] * len(cmds)
+    events: list[tuple[float, str]] = []
+    areas = (0.0, 0.0, 0.0, 0.0)   # closed before the first command
+    A, L, FC = m.A, m.L, m.FC
+
+    y = np.array([sc["initial.position"], sc["initial.velocity"],
+                  sc["initial.p1"], sc["initial.p2"]], dtype=float)
+    t = 0.0
+
+    def enter_stop(which: int, y: np.ndarray, t: float, why: str) -> int:
+        """Inelastic impact / placement at a stop, with the 'free at once' rule."""
+        y[0] = 0.0 if which == LEFT else L
+        y[1] = 0.0
+        fn = m.fnet(y)
+        if (which == LEFT and fn > FC) or (which == RIGHT and fn < -FC):
+            events.append((t, f"{why}: reached {MODE_NAMES[which]}, F_net={fn:.6g} already points "
+                              f"away by more than F_C -> free at once"))
+            return FREE
+        events.append((t, f"{why}: {MODE_NAMES[which]} (F_net={fn:.6g})"))
+        return which
+
+    # --- t = 0 mode rule
+    fn0 = m.fnet(y)
+    if y[0] <= 0 and y[1] <= 0 and fn0 <= FC:
+        mode = LEFT
+        y[0], y[1] = 0.0, 0.0
+        events.append((0.0, f"t=0: at_left_stop (F_net={fn0:.6g})"))
+    elif y[0] >= L and y[1] >= 0 and fn0 >= -FC:
+        mode = RIGHT
+        y[0], y[1] = L, 0.0
+        events.append((0.0, f"t=0: at_right_stop (F_net={fn0:.6g})"))
+    else:
+        mode = FREE
+        events.append((0.0, f"t=0: free (F_net={fn0:.6g})"))
+
+    def fire_commands(t: float, y: np.ndarray, forced: set[int]):
+        nonlocal areas
+        for c in cmds:
+            if fired[c.index]:
+                continue
+            if c.index in forced:
+                ok = True
+            elif c.trigger == "t":
+                ok = c.value <= t
+            elif c.trigger == "above":
+                ok = y[0] >= c.value
+            else:
+                ok = y[0] <= c.value
+            if ok:
+                fired[c.index] = True
+                areas = m.areas_for(c, areas)
+                events.append((t, f"command {c.describe()} fired; areas={tuple(f'{a:.3g}' for a in areas)}"))
+
+    segments: list[Segment] = []
+    nfev = 0
+    stall = 0
+    fire_commands(t, y, set())
+
+    while t < t_end:
+        # a free piston at a stop, moving outward (e.g. x0 = 0 with v0 < 0 but large F_net):
+        if mode == FREE and y[0] <= 0 and y[1] < 0:
+            mode = enter_stop(LEFT, y, t, "impact")
+        elif mode == FREE and y[0] >= L and y[1] > 0:
+            mode = enter_stop(RIGHT, y, t, "impact")
+
+        t_next = t_end
+        for c in cmds:
+            if not fired[c.index] and c.trigger == "t" and t < c.value < t_next:
+                t_next = c.value
+
+        evs = []
+        kinds = []
+        if mode == FREE:
+            evs.append(_event(lambda tt, yy: yy[0], -1.0)); kinds.append(("impact", LEFT))
+            evs.append(_event(lambda tt, yy: yy[0] - L, +1.0)); kinds.append(("impact", RIGHT))
+            for c in cmds:
+                if fired[c.index] or c.trigger == "t":
+                    continue
+                X = c.value
+                if c.trigger == "above":
+                    evs.append(_event(lambda tt, yy, X=X: yy[0] - X, +1.0))
+                else:
+                    evs.append(_event(lambda tt, yy, X=X: yy[0] - X, -1.0))
+                kinds.append(("command", c.index))
+        elif mode == LEFT:
+            evs.append(_event(lambda tt, yy: (yy[2] - yy[3]) * A - m.Fload - FC, +1.0))
+            kinds.append(("release", LEFT))
+        else:
+            evs.append(_event(lambda tt, yy: (yy[2] - yy[3]) * A - m.Fload + FC, -1.0))
+            kinds.append(("release", RIGHT))
+
+        sol = solve_ivp(m.make_rhs(areas, mode), (t, t_next), y, method=method, rtol=rtol,
+                        atol=atol, dense_output=True, events=evs, max_step=max_step)
+        nfev += sol.nfev
+        if sol.status < 0:
+            raise RuntimeError(f"integration failed at t={t}: {sol.message}")
+        t_new = float(sol.t[-1])
+        y_new = np.array(sol.y[:, -1], dtype=float)
+        if t_new > t:
+            segments.append(Segment(t, t_new, sol.sol, mode))
+            stall = 0
+        else:
+            stall += 1
+            if stall > 100:
+                raise RuntimeError(f"event loop stalled at t={t}")
+        t, y = t_new, y_new
+
+        forced: set[int] = set()
+        if sol.status == 1:
+            for k, te in enumerate(sol.t_events):
+                if len(te) == 0 or te[-1] != t_new:
+                    continue
+                kind, arg = kinds[k]
+                if kind == "impact":
+                    mode = enter_stop(arg, y, t, "impact")
+                elif kind == "release":
+                    mode = FREE
+                    y[1] = 0.0
+                    events.append((t, f"release from {MODE_NAMES[arg]} (F_net={m.fnet(y):.6g})"))
+                else:
+                    forced.add(arg)
+        fire_commands(t, y, forced)
+
+    return Result(m, segments, events, t_end, nfev)
+
+
+def sample(res: Result, times: np.ndarray) -> np.ndarray:
+    """States at `times` from the segments' dense output (right-continuous at events)."""
+    segs = res.segments
+    starts = np.array([s.t0 for s in segs])
+    idx = np.clip(np.searchsorted(starts, times, side="right") - 1, 0, len(segs) - 1)
+    out = np.empty((len(times), 4))
+    m = res.model
+    for i in np.unique(idx):
+        sel = idx == i
+        s = segs[i]
+        tt = np.clip(times[sel], s.t0, s.t1)
+        ys = np.atleast_2d(s.sol(tt)).T
+        if s.mode == LEFT:
+            ys[:, 0], ys[:, 1] = 0.0, 0.0
+        elif s.mode == RIGHT:
+            ys[:, 0], ys[:, 1] = m.L, 0.0
+        out[sel] = ys
+    return out
+
+
+def output_times(sc: Scenario) -> np.ndarray:
+    dt = sc["simulation.output_interval"]
+    n = int(round(sc["simulation.duration"] / dt))
+    return np.arange(n + 1) * dt
+
+
+def run(sc: Scenario, **kw) -> tuple[np.ndarray, Result]:
+    """Simulate and return (table with columns t,x,v,p1,p2,force, result)."""
+    res = simulate(sc, **kw)
+    tk = output_times(sc)
+    Y = sample(res, tk)
+    force = (Y[:, 2] - Y[:, 3]) * res.model.A
+    return np.column_stack([tk, Y, force]), res
+
+
+def write_csv(path: str, table: np.ndarray) -> None:
+    np.savetxt(path, table, delimiter=",", header="t,x,v,p1,p2,force", comments="", fmt="%.15g")
+
+
+def summary(table: np.ndarray, res: Result) -> str:
+    lines = [f"{t:.9f}  {msg}" for t, msg in res.events]
+    t, x, v, p1, p2, F = table.T
+    iv = int(np.argmax(np.abs(v)))
+    lines.append(f"max |v| = {abs(v[iv]):.6g} m/s at t = {t[iv]:.6g} s (v = {v[iv]:.6g})")
+    lines.append(f"final: t = {t[-1]:.6g} x = {x[-1]:.6g} v = {v[-1]:.6g} p1 = {p1[-1]:.6g} "
+                 f"p2 = {p2[-1]:.6g} force = {F[-1]:.6g}")
+    lines.append(f"segments = {len(res.segments)}, nfev = {res.nfev}")
+    return "\n".join(lines)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(
+        description="Independent SciPy reference implementation of MODEL.md (isothermal level).",
+        epilog="--time N runs the simulation (integration + dense-output sampling, no file "
+               "writing) N times and prints the median seconds per run. Unless --method/--rtol/"
+               "--atol-scale are given, --time uses LSODA with rtol=1e-6 and atol = 1e-6 * "
+               "(stroke, 1 m/s, supply pressure, supply pressure). Without --time the defaults "
+               "are LSODA, rtol=1e-10, atol = 1e-10 * (stroke, 1 m/s, p_s, p_s).")
+    ap.add_argument("scenario")
+    ap.add_argument("--out", help="CSV output file (t,x,v,p1,p2,force)")
+    ap.add_argument("--method", default=None, help="solve_ivp method (default LSODA; also Radau, BDF)")
+    ap.add_argument("--rtol", type=float, default=None, help="relative tolerance (default 1e-10; 1e-6 with --time)")
+    ap.add_argument("--atol-scale", type=float, default=None,
+                    help="atol = SCALE*(stroke, 1 m/s, ps, ps); default SCALE = rtol")
+    ap.add_argument("--max-step", type=float, default=np.inf)
+    ap.add_argument("--time", type=int, default=None, metavar="N", help="time N runs, print median s/run")
+    ap.add_argument("--summary", action="store_true", help="print the event log and key numbers to stderr")
+    ap.add_argument("--strict", action="store_true", help="unknown keys are errors (default: warnings)")
+    a = ap.parse_args(argv)
+
+    try:
+        sc = load_scenario(a.scenario, strict=a.strict)
+    except (ScenarioError, tomllib.TOMLDecodeError, OSError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    for w in sc.warnings:
+        print(f"warning: {w}", file=sys.stderr)
+    method = a.method or "LSODA"
+
+    if a.time is not None:
+        rtol = a.rtol if a.rtol is not None else 1e-6
+        kw = dict(method=method, rtol=rtol, atol_scale=a.atol_scale, max_step=a.max_step)
+        ts = []
+        for _ in range(max(1, a.time)):
+            t0 = time.perf_counter()
+            run(sc, **kw)
+            ts.append(time.perf_counter() - t0)
+        med = statistics.median(ts)
+        print(f"{med:.6f}")
+        print(f"# {sc.name or a.scenario}: median {med*1e3:.2f} ms/run over {len(ts)} runs "
+              f"({method}, rtol={rtol:g}, atol scale={a.atol_scale if a.atol_scale is not None else rtol:g})",
+              file=sys.stderr)
+        return 0
+
+    rtol = a.rtol if a.rtol is not None else 1e-10
+    table, res = run(sc, method=method, rtol=rtol, atol_scale=a.atol_scale, max_step=a.max_step)
+    if a.out:
+        write_csv(a.out, table)
+    if a.summary or not a.out:
+        print(summary(table, res), file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
