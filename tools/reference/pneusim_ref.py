@@ -396,7 +396,9 @@ class Model:
         am = self.a_max
         if cmd.u is not None:
             u = cmd.u
-            return (am * max(u, 0.0), am * max(-u, 0.0), am * max(-u, 0.0), am * max(u, 0.0))
+            pos = u if u > 0.0 else 0.0
+            neg = -u if u < 0.0 else 0.0
+            return (am * pos, am * neg, am * neg, am * pos)
         conn = {"supply": (am, 0.0), "exhaust": (0.0, am), "closed": (0.0, 0.0)}
         if cmd.port_1 is not None:
             a_s1, a_e1 = conn[cmd.port_1]

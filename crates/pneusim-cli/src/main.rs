@@ -1,1 +1,209 @@
-fn main() {}
+//! `pneusim`: the command-line front end. Reads scenario files, runs them, writes CSV files,
+//! figures and the paper report; validates files; benchmarks the presets.
+//!
+//! Exit codes: 0 success, 2 bad input (nothing written), 1 simulation or output failure.
+
+mod bench;
+mod csv;
+mod input;
+mod plot;
+mod report;
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+use input::{Failure, Input};
+
+/// Simulator of an electro-pneumatic actuator: a proportional directional valve driving a
+/// pneumatic cylinder, with choked and subsonic orifice flow, compressible chambers, leakage,
+/// friction and end stops.
+///
+/// A scenario is a TOML file that states only what differs from the defaults (see
+/// `pneusim check` on an empty file for every key, unit and default). Pressures are absolute.
+#[derive(Parser, Debug)]
+#[command(name = "pneusim", version, about, long_about = None, after_help = EXAMPLES)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+const EXAMPLES: &str = "Examples:
+  pneusim paper --out figures          reproduce the paper's six experiments (CSV, PNG, report.md)
+  pneusim run my.toml --out results    run a scenario: results/my.csv and results/my.png
+  pneusim check my.toml                validate and print every resolved parameter with its unit
+  pneusim bench                        time the six presets";
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Run scenario files: writes DIR/<stem>.csv and a figure DIR/<stem>.png for each.
+    ///
+    /// Every file is read and validated before any is run; if one is invalid, nothing is
+    /// written. CSV columns: t,x,v,p1,p2,force in s, m, m/s, Pa (absolute), Pa, N.
+    Run {
+        /// Scenario files (TOML).
+        #[arg(required = true, value_name = "FILE")]
+        files: Vec<PathBuf>,
+        /// Output directory (created if missing).
+        #[arg(long, short, value_name = "DIR")]
+        out: PathBuf,
+        /// Write CSV files only, no figures.
+        #[arg(long)]
+        no_plot: bool,
+        /// Figure format.
+        #[arg(long, value_enum, default_value_t = Format::Png)]
+        format: Format,
+    },
+    /// Reproduce the paper's experiments (MODEL.md §10): six CSV files, six figures in the
+    /// paper's layout and report.md comparing what the paper observed with what the model shows.
+    Paper {
+        /// Output directory (created if missing).
+        #[arg(long, short, value_name = "DIR")]
+        out: PathBuf,
+        /// Figure format.
+        #[arg(long, value_enum, default_value_t = Format::Png)]
+        format: Format,
+    },
+    /// Validate scenario files and print the fully resolved parameters with units.
+    Check {
+        /// Scenario files (TOML).
+        #[arg(required = true, value_name = "FILE")]
+        files: Vec<PathBuf>,
+    },
+    /// Time scenarios (default: the six presets): at least 20 runs and 0.5 s each, at the same
+    /// accuracy as `run`, without I/O; prints `<name>  <median> us/run`.
+    Bench {
+        /// Scenario files (TOML); the six presets when none is given.
+        #[arg(value_name = "FILE")]
+        files: Vec<PathBuf>,
+        /// Minimum number of runs per scenario.
+        #[arg(long, default_value_t = 20)]
+        runs: usize,
+        /// Minimum total time per scenario [s].
+        #[arg(long, default_value_t = 0.5)]
+        seconds: f64,
+    },
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Run { files, out, no_plot, format } => cmd_run(&files, &out, (!no_plot).then_some(format)),
+        Command::Paper { out, format } => cmd_paper(&out, format),
+        Command::Check { files } => cmd_check(&files),
+        Command::Bench { files, runs, seconds } => cmd_bench(&files, runs, seconds),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(f) => {
+            eprint!("{f}");
+            ExitCode::from(f.exit_code())
+        }
+    }
+}
+
+fn cmd_run(files: &[PathBuf], out: &Path, plot: Option<Format>) -> Result<(), Failure> {
+    let inputs = input::read_files(files)?;
+    let results = input::run_all(&inputs)?;
+    let mut written = Vec::new();
+    for (inp, res) in inputs.iter().zip(&results) {
+        written.extend(write_outputs(out, inp, &res.trace, plot)?);
+    }
+    for w in written {
+        println!("wrote {}", w.display());
+    }
+    Ok(())
+}
+
+/// Writes `<stem>.csv` and, unless `plot` is None, the figure; returns the paths written.
+fn write_outputs(
+    out: &Path,
+    inp: &Input,
+    trace: &pneusim_core::trace::Trace,
+    plot: Option<Format>,
+) -> Result<Vec<PathBuf>, Failure> {
+    std::fs::create_dir_all(out).map_err(|e| Failure::io(out, e))?;
+    let csv_path = out.join(format!("{}.csv", inp.stem));
+    csv::write_trace(&csv_path, trace).map_err(|e| Failure::io(&csv_path, e))?;
+    let mut written = vec![csv_path];
+    if let Some(format) = plot {
+        let fig = out.join(format!("{}.{}", inp.stem, format.extension()));
+        let title = figure_title(inp);
+        plot::paper_figure(trace, &title, &fig).map_err(Failure::Plot)?;
+        written.push(fig);
+    }
+    Ok(written)
+}
+
+fn figure_title(inp: &Input) -> String {
+    if inp.scenario.description.is_empty() {
+        inp.scenario.name.clone()
+    } else {
+        format!("{}: {}", inp.scenario.name, inp.scenario.description)
+    }
+}
+
+fn cmd_paper(out: &Path, format: Format) -> Result<(), Failure> {
+    let inputs = input::presets()?;
+    let results = input::run_all(&inputs)?;
+    let mut entries = Vec::new();
+    for (inp, res) in inputs.iter().zip(results) {
+        let written = write_outputs(out, inp, &res.trace, Some(format))?;
+        for w in &written {
+            println!("wrote {}", w.display());
+        }
+        entries.push(report::ReportEntry {
+            name: inp.scenario.name.clone(),
+            title: figure_title(inp),
+            figure_file: file_name(&written[1]),
+            csv_file: file_name(&written[0]),
+            trace: res.trace,
+        });
+    }
+    let report_path = out.join("report.md");
+    std::fs::write(&report_path, report::paper_report(&entries)).map_err(|e| Failure::io(&report_path, e))?;
+    println!("wrote {}", report_path.display());
+    Ok(())
+}
+
+fn file_name(p: &Path) -> String {
+    p.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default()
+}
+
+fn cmd_check(files: &[PathBuf]) -> Result<(), Failure> {
+    let inputs = input::read_files(files)?;
+    for inp in &inputs {
+        println!("# {} ({}): valid", inp.path.display(), inp.scenario.name);
+        println!("{}", pneusim_scenario::format_resolved(&inp.scenario));
+    }
+    Ok(())
+}
+
+fn cmd_bench(files: &[PathBuf], runs: usize, seconds: f64) -> Result<(), Failure> {
+    let inputs = if files.is_empty() { input::presets()? } else { input::read_files(files)? };
+    for inp in &inputs {
+        let r = bench::time_scenario(&inp.scenario, runs.max(1), seconds).map_err(|e| Failure::Simulation {
+            name: inp.scenario.name.clone(),
+            error: e,
+        })?;
+        println!("{:<24} {:>10.1} us/run   ({} runs, {} steps/run)", inp.scenario.name, r.median_us, r.runs, r.steps);
+    }
+    Ok(())
+}
+
+/// Figure file format.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum Format {
+    Png,
+    Svg,
+}
+
+impl Format {
+    fn extension(self) -> &'static str {
+        match self {
+            Format::Png => "png",
+            Format::Svg => "svg",
+        }
+    }
+}

@@ -19,6 +19,7 @@ use plotters::style::text_anchor::{HPos, Pos, VPos};
 use pneusim_core::trace::Trace;
 
 /// Width and height of a figure [px] (SVG user units for `.svg`).
+#[allow(dead_code)] // used by main.rs once the `paper` command lands
 pub const FIGURE_SIZE: (u32, u32) = (1000, 800);
 
 /// Font family name under which the embedded font is registered.
@@ -35,6 +36,7 @@ const BAR: f64 = 1e5;
 
 /// Errors of figure drawing.
 #[derive(Debug, thiserror::Error)]
+#[allow(dead_code)] // used by main.rs once the `paper` command lands
 pub enum PlotError {
     /// The trace (or one of the traces) has no samples.
     #[error("cannot plot {label:?}: the trace has no samples")]
@@ -63,6 +65,7 @@ pub enum PlotError {
 ///
 /// Panel (a): p1 and p2 [bar, absolute] against t [s]. Panel (b): the `force` column F_c [N]
 /// on the left axis and v [m/s] on the right axis, against t [s].
+#[allow(dead_code)] // used by main.rs once the `paper` command lands
 pub fn paper_figure(trace: &Trace, title: &str, path: &Path) -> Result<(), PlotError> {
     let data = TraceCurves::new("trace", trace)?;
     let palette = Palette::PerQuantity;
@@ -71,6 +74,7 @@ pub fn paper_figure(trace: &Trace, title: &str, path: &Path) -> Result<(), PlotE
 
 /// Draws several traces overlaid in the layout of [`paper_figure`], one colour per trace;
 /// p1 and F_c solid, p2 and v dashed. `traces` holds (legend label, trace) pairs.
+#[allow(dead_code)] // used by main.rs once the `paper` command lands
 pub fn comparison_figure(
     traces: &[(&str, &Trace)],
     title: &str,
@@ -609,5 +613,30 @@ mod tests {
         assert!(lo < 6.0 && hi > 6.0);
         let (lo, hi) = pad_range(1.0, 3.0, 0.05);
         assert!((lo - 0.9).abs() < 1e-12 && (hi - 3.1).abs() < 1e-12);
+    }
+}
+#[cfg(test)]
+mod look_tmp {
+    use super::*;
+    #[test]
+    fn look() {
+        let n = 5001;
+        let mut trace = Trace::with_columns(&Trace::BASE_COLUMNS, n);
+        let area = std::f64::consts::PI * 0.025 * 0.025 / 4.0;
+        for k in 0..n {
+            let t = k as f64 * 1e-4;
+            let decay = (-t / 0.05).exp();
+            let p1 = 1e5 + 5e5 * (1.0 - decay) + 2e4 * decay * (200.0 * t).sin();
+            let p2 = 6e5 - 5e5 * (1.0 - decay) - 2e4 * decay * (200.0 * t).sin();
+            let v = 1.2 * (1.0 - decay) * (-t/0.3).exp();
+            let x = (0.3f64).min(1.2 * t);
+            trace.push_row(&[t, x, v, p1, p2, (p1 - p2) * area]);
+        }
+        std::fs::create_dir_all("/tmp/pneusim_look").unwrap();
+        paper_figure(&trace, "Fig. 3: from end to end (synthetic)", Path::new("/tmp/pneusim_look/a.png")).unwrap();
+        paper_figure(&trace, "Fig. 3: from end to end (synthetic)", Path::new("/tmp/pneusim_look/a.svg")).unwrap();
+        let mut b = trace.clone();
+        for c in &mut b.columns[2..6] { c.values.iter_mut().for_each(|p| *p *= 0.8); }
+        comparison_figure(&[("isothermal", &trace), ("energy", &b), ("polytropic", &trace)], "Comparison", Path::new("/tmp/pneusim_look/c.png")).unwrap();
     }
 }

@@ -1,1 +1,154 @@
-//! Placeholder: being written.
+//! # pneusim-ode — small, fixed-size stiff ODE integrator
+//!
+//! A stack-only, allocation-free integrator for stiff systems of a handful of
+//! states (`N` ≈ 2–10, given as a const generic), built for the pneumatic
+//! actuator simulator's driver where per-step overhead matters.
+//!
+//! ## Method
+//!
+//! [`Rodas4`] implements the Rosenbrock method **RODAS** (order 4 with an
+//! embedded order-3 error estimate, 6 stages, L-stable, stiffly accurate) of
+//! E. Hairer and G. Wanner, *Solving Ordinary Differential Equations II:
+//! Stiff and Differential-Algebraic Problems*, 2nd ed., Springer 1996,
+//! §IV.7 (Table 7.2 and the Fortran code `rodas.f`, coefficient set
+//! `METH = 1`), together with its continuous extension of order 3 (dense
+//! output). The coefficients are stored in the "W-transformed" form used by
+//! `rodas.f` (`A_ij`, `C_ij`, `c_i`, `d_i`, `γ = 1/4`) and by
+//! OrdinaryDiffEq.jl (`Rodas4Tableau` in `src/tableaus/rosenbrock_tableaus.jl`,
+//! SciML/OrdinaryDiffEq.jl), from which the numbers — including the dense
+//! output coefficients `h_2j`, `h_3j` — were transcribed; see [`rodas4`] for the
+//! stage equations.
+//!
+//! ## Overview
+//!
+//! * [`OdeSystem`] — the right-hand side `dy/dt = f(t, y)`, optionally an
+//!   analytic Jacobian `∂f/∂y` (default: forward finite differences,
+//!   [`finite_difference_jacobian`]) and `∂f/∂t` (default: the system is
+//!   autonomous, `∂f/∂t = 0`).
+//! * [`Rodas4`] — the adaptive integrator: [`Rodas4::step`] takes one accepted
+//!   step (never past `t_end`), [`Rodas4::interpolate`] evaluates the dense
+//!   output inside the last step, [`Rodas4::restart`] resets the state after a
+//!   discontinuity.
+//! * [`locate_root`] / [`locate_root_bracket`] — event location on a scalar
+//!   function (Illinois method with a bisection safeguard).
+//!
+//! ## Typical driver loop
+//!
+//! ```
+//! use pneusim_ode::{locate_root, OdeSystem, Options, Rodas4, Tolerances};
+//!
+//! /// y' = -y
+//! struct Decay;
+//! impl OdeSystem<1> for Decay {
+//!     fn rhs(&self, _t: f64, y: &[f64; 1]) -> [f64; 1] {
+//!         [-y[0]]
+//!     }
+//! }
+//!
+//! let mut s = Rodas4::new(0.0, [1.0], Tolerances::uniform(1e-10, 1e-12), Options::default());
+//! let t_end = 2.0;
+//! let mut t_event = None;
+//! while s.t() < t_end {
+//!     s.step(&Decay, t_end).unwrap();
+//!     // event: y = 0.5
+//!     let g = |t: f64| s.interpolate(t)[0] - 0.5;
+//!     let (a, b) = (s.t_prev(), s.t());
+//!     let (ga, gb) = (g(a), g(b));
+//!     if ga > 0.0 && gb <= 0.0 {
+//!         let te = locate_root(g, a, ga, b, gb, 1e-13);
+//!         let ye = s.interpolate(te);
+//!         s.restart(te, ye);
+//!         t_event = Some(te);
+//!     }
+//! }
+//! assert!((t_event.unwrap() - 2f64.ln()).abs() < 1e-9);
+//! ```
+
+#![forbid(unsafe_code)]
+#![warn(missing_docs)]
+
+mod linalg;
+pub mod rodas4;
+mod root;
+mod system;
+
+pub use rodas4::{Options, Rodas4, Stats, Tolerances};
+pub use root::{locate_root, locate_root_bracket};
+pub use system::{
+    DEFAULT_FD_SCALE, OdeSystem, finite_difference_jacobian, finite_difference_jacobian_scaled,
+    finite_difference_time_derivative,
+};
+
+/// Errors returned by [`Rodas4::step`] and [`Rodas4::step_fixed`].
+///
+/// Every failure mode of the integrator ends in one of these; the integrator
+/// never panics on bad numbers and never retries forever.
+#[derive(thiserror::Error, Debug, Clone, PartialEq)]
+pub enum OdeError {
+    /// The step size fell below the minimum `max(Options::h_min, 1e-14·|t|)`
+    /// while trying to satisfy the error tolerance at time `t`.
+    #[error("step size too small at t = {t}: h = {h:e}")]
+    StepSizeTooSmall {
+        /// Time at the start of the failed step.
+        t: f64,
+        /// The step size that was too small.
+        h: f64,
+    },
+    /// The lifetime budget [`Options::max_steps`] of step attempts (accepted +
+    /// rejected) was exhausted.
+    #[error("maximum number of step attempts ({max}) reached at t = {t}")]
+    TooManySteps {
+        /// Current time.
+        t: f64,
+        /// The budget that was reached.
+        max: usize,
+    },
+    /// The right-hand side, Jacobian or solution became non-finite (NaN/±∞)
+    /// and shrinking the step did not cure it (or `f(t, y)` itself is not
+    /// finite at the current state).
+    #[error("non-finite values in the right-hand side or solution at t = {t}")]
+    NonFinite {
+        /// Time at the start of the failed step.
+        t: f64,
+    },
+    /// [`Options::max_consecutive_rejects`] step attempts in a row were
+    /// rejected within one call of [`Rodas4::step`].
+    #[error("{count} consecutive rejected steps at t = {t} (last h = {h:e})")]
+    TooManyRejections {
+        /// Time at the start of the failed step.
+        t: f64,
+        /// The last step size tried.
+        h: f64,
+        /// Number of consecutive rejections.
+        count: usize,
+    },
+    /// `W = I/(hγ) − J` was numerically singular for a forced step size
+    /// ([`Rodas4::step_fixed`] only; adaptive steps shrink `h` instead).
+    #[error("singular iteration matrix at t = {t}, h = {h:e}")]
+    SingularMatrix {
+        /// Time at the start of the step.
+        t: f64,
+        /// The forced step size.
+        h: f64,
+    },
+    /// `t_end` passed to [`Rodas4::step`] is NaN or not strictly after the
+    /// current time (integration is forward only).
+    #[error("invalid end time t_end = {t_end} (current t = {t}): must be > t")]
+    InvalidEndTime {
+        /// Current time.
+        t: f64,
+        /// The offending end time.
+        t_end: f64,
+    },
+    /// A forced step size passed to [`Rodas4::step_fixed`] is not finite and
+    /// positive.
+    #[error("invalid step size h = {h}")]
+    InvalidStepSize {
+        /// The offending step size.
+        h: f64,
+    },
+    /// The [`Tolerances`] or [`Options`] given to [`Rodas4::new`] are
+    /// inconsistent (reported on the first step).
+    #[error("invalid configuration: {0}")]
+    InvalidConfig(&'static str),
+}

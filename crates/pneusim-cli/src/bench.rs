@@ -1,0 +1,35 @@
+//! `pneusim bench`: repeated runs of a scenario without I/O, reported as a median.
+
+use std::time::Instant;
+
+use pneusim_core::error::Error;
+use pneusim_core::params::Scenario;
+use pneusim_core::run::run;
+
+/// Timing of one scenario.
+pub struct BenchResult {
+    /// Median wall time of one run [µs].
+    pub median_us: f64,
+    /// Number of runs timed.
+    pub runs: usize,
+    /// Accepted solver steps of one run.
+    pub steps: usize,
+}
+
+/// Runs `scenario` at least `min_runs` times and for at least `min_seconds`, after one
+/// untimed warm-up run, and returns the median.
+pub fn time_scenario(scenario: &Scenario, min_runs: usize, min_seconds: f64) -> Result<BenchResult, Error> {
+    let warm = run(scenario)?;
+    let mut times = Vec::new();
+    let start = Instant::now();
+    while times.len() < min_runs || start.elapsed().as_secs_f64() < min_seconds {
+        let t0 = Instant::now();
+        let out = std::hint::black_box(run(std::hint::black_box(scenario))?);
+        times.push(t0.elapsed().as_secs_f64() * 1e6);
+        drop(out);
+    }
+    times.sort_by(f64::total_cmp);
+    let n = times.len();
+    let median = if n % 2 == 1 { times[n / 2] } else { 0.5 * (times[n / 2 - 1] + times[n / 2]) };
+    Ok(BenchResult { median_us: median, runs: n, steps: warm.statistics.steps })
+}

@@ -1,0 +1,132 @@
+//! Reading scenarios (files or built-in presets) and running them, with the CLI's failure
+//! type and exit codes.
+
+use std::fmt;
+use std::path::{Path, PathBuf};
+
+use pneusim_core::error::Error as CoreError;
+use pneusim_core::params::Scenario;
+use pneusim_core::run::{RunOutput, run};
+use pneusim_scenario::ScenarioError;
+
+/// A scenario ready to run, with where it came from.
+pub struct Input {
+    /// File path, or `<preset>/NAME` for a built-in preset.
+    pub path: PathBuf,
+    /// Output file stem.
+    pub stem: String,
+    pub scenario: Scenario,
+}
+
+/// Why a command failed.
+#[derive(Debug)]
+pub enum Failure {
+    /// One or more files could not be read or are invalid (exit 2).
+    BadInput(Vec<(PathBuf, InputProblem)>),
+    /// A simulation failed (exit 1).
+    Simulation { name: String, error: CoreError },
+    /// Writing an output failed (exit 1).
+    Io { path: PathBuf, error: std::io::Error },
+    /// Drawing a figure failed (exit 1).
+    Plot(crate::plot::PlotError),
+}
+
+/// What is wrong with one input file.
+#[derive(Debug)]
+pub enum InputProblem {
+    Unreadable(std::io::Error),
+    Invalid(ScenarioError),
+}
+
+impl Failure {
+    pub fn io(path: &Path, error: std::io::Error) -> Failure {
+        Failure::Io { path: path.to_path_buf(), error }
+    }
+
+    /// The process exit code: 2 for bad input, 1 otherwise.
+    pub fn exit_code(&self) -> u8 {
+        match self {
+            Failure::BadInput(_) => 2,
+            _ => 1,
+        }
+    }
+}
+
+impl fmt::Display for Failure {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Failure::BadInput(problems) => {
+                for (path, p) in problems {
+                    let file = path.display();
+                    match p {
+                        InputProblem::Unreadable(e) => writeln!(f, "error: {file}: cannot read the file: {e}")?,
+                        InputProblem::Invalid(e) => {
+                            for d in e.diagnostics() {
+                                match d.line {
+                                    Some(l) => writeln!(f, "error: {file}:{l}: {}", d.problem)?,
+                                    None => writeln!(f, "error: {file}: {}", d.problem)?,
+                                }
+                            }
+                        }
+                    }
+                }
+                writeln!(f, "nothing was written")
+            }
+            Failure::Simulation { name, error } => {
+                writeln!(f, "error: scenario {name}: {error}")?;
+                writeln!(f, "hint: a tighter simulation.rtol or a larger dead volume may help; nothing was written")
+            }
+            Failure::Io { path, error } => writeln!(f, "error: cannot write {}: {error}", path.display()),
+            Failure::Plot(e) => writeln!(f, "error: {e}"),
+        }
+    }
+}
+
+/// Reads and validates every file; fails with all problems of all files if any is invalid.
+pub fn read_files(files: &[PathBuf]) -> Result<Vec<Input>, Failure> {
+    let mut inputs = Vec::new();
+    let mut problems = Vec::new();
+    for path in files {
+        let stem = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "scenario".into());
+        match std::fs::read_to_string(path) {
+            Err(e) => problems.push((path.clone(), InputProblem::Unreadable(e))),
+            Ok(text) => match pneusim_scenario::parse_scenario(&text, &stem) {
+                Ok(scenario) => inputs.push(Input { path: path.clone(), stem, scenario }),
+                Err(e) => problems.push((path.clone(), InputProblem::Invalid(e))),
+            },
+        }
+    }
+    if problems.is_empty() { Ok(inputs) } else { Err(Failure::BadInput(problems)) }
+}
+
+/// The six presets of the paper, built into the binary.
+pub fn presets() -> Result<Vec<Input>, Failure> {
+    let mut inputs = Vec::new();
+    for (name, text) in pneusim_scenario::presets() {
+        let path = PathBuf::from(format!("<preset>/{name}.toml"));
+        let scenario = pneusim_scenario::parse_scenario(text, name)
+            .map_err(|e| Failure::BadInput(vec![(path.clone(), InputProblem::Invalid(e))]))?;
+        inputs.push(Input { path, stem: name.to_string(), scenario });
+    }
+    Ok(inputs)
+}
+
+/// Runs every input, printing progress to standard error; stops at the first failure.
+pub fn run_all(inputs: &[Input]) -> Result<Vec<RunOutput>, Failure> {
+    let n = inputs.len();
+    let mut out = Vec::with_capacity(n);
+    for (i, inp) in inputs.iter().enumerate() {
+        let start = std::time::Instant::now();
+        let r = run(&inp.scenario).map_err(|error| Failure::Simulation { name: inp.scenario.name.clone(), error })?;
+        eprintln!(
+            "[{}/{n}] {}: {} samples, {} steps, {:.1} ms",
+            i + 1,
+            inp.scenario.name,
+            r.trace.len(),
+            r.statistics.steps,
+            start.elapsed().as_secs_f64() * 1e3
+        );
+        out.push(r);
+    }
+    Ok(out)
+}

@@ -1,0 +1,153 @@
+//! The [`OdeSystem`] trait and finite-difference derivatives.
+
+/// Default per-component floor `scale_j` of the finite-difference increment
+/// `δ_j = √ε · max(|y_j|, scale_j)` used by [`finite_difference_jacobian`]
+/// (the same floor `1e-5` as `rodas.f`).
+pub const DEFAULT_FD_SCALE: f64 = 1e-5;
+
+/// A system of `N` first-order ODEs `dy/dt = f(t, y)`.
+///
+/// Only [`rhs`](OdeSystem::rhs) is required. The integrator calls the methods
+/// through a generic parameter (static dispatch), so small implementations
+/// are inlined into the stage loop.
+pub trait OdeSystem<const N: usize> {
+    /// Right-hand side `f(t, y)` of `dy/dt = f(t, y)`.
+    ///
+    /// May return non-finite values (NaN, ±∞) for states outside its domain;
+    /// the integrator then rejects the step and retries with a smaller one.
+    fn rhs(&self, t: f64, y: &[f64; N]) -> [f64; N];
+
+    /// Jacobian `J[i][j] = ∂f_i/∂y_j` at `(t, y)`, where `f = f(t, y)` is
+    /// passed in for reuse.
+    ///
+    /// Default: forward differences, [`finite_difference_jacobian`]
+    /// (`N` extra `rhs` calls). Override with an analytic Jacobian, or with
+    /// [`finite_difference_jacobian_scaled`] using state scales that suit the
+    /// system's units.
+    #[inline]
+    fn jacobian(&self, t: f64, y: &[f64; N], f: &[f64; N]) -> [[f64; N]; N] {
+        finite_difference_jacobian(self, t, y, f)
+    }
+
+    /// Explicit time derivative `∂f/∂t` at `(t, y)` (with `f = f(t, y)`), or
+    /// `None` for an **autonomous** system (`∂f/∂t = 0`), which is the
+    /// default and costs nothing.
+    ///
+    /// A non-autonomous system must return it for the method to keep order 4
+    /// (the Rosenbrock stages contain the term `h·d_i·∂f/∂t`); an analytic
+    /// value or `Some(finite_difference_time_derivative(self, t, y, f))`.
+    #[inline]
+    fn time_derivative(&self, t: f64, y: &[f64; N], f: &[f64; N]) -> Option<[f64; N]> {
+        let _ = (t, y, f);
+        None
+    }
+}
+
+/// Forward-difference Jacobian `J[i][j] ≈ (f_i(t, y + δ_j e_j) − f_i(t, y)) / δ_j`
+/// with `δ_j = √ε · max(|y_j|, DEFAULT_FD_SCALE)`; `f` must be `f(t, y)`.
+///
+/// Costs `N` calls of `rhs`.
+#[inline]
+pub fn finite_difference_jacobian<S, const N: usize>(
+    sys: &S,
+    t: f64,
+    y: &[f64; N],
+    f: &[f64; N],
+) -> [[f64; N]; N]
+where
+    S: OdeSystem<N> + ?Sized,
+{
+    finite_difference_jacobian_scaled(sys, t, y, f, &[DEFAULT_FD_SCALE; N])
+}
+
+/// Forward-difference Jacobian with increments `δ_j = √ε · max(|y_j|, scale_j)`,
+/// where `scale_j > 0` is a typical magnitude of component `j` (choose it so
+/// that a relative perturbation of `√ε` of `scale_j` is meaningful when
+/// `y_j ≈ 0`). The increment is rounded so that `y_j + δ_j` is exact.
+///
+/// Costs `N` calls of `rhs`.
+#[inline]
+pub fn finite_difference_jacobian_scaled<S, const N: usize>(
+    sys: &S,
+    t: f64,
+    y: &[f64; N],
+    f: &[f64; N],
+    scale: &[f64; N],
+) -> [[f64; N]; N]
+where
+    S: OdeSystem<N> + ?Sized,
+{
+    let sqrt_eps = f64::EPSILON.sqrt();
+    let mut jac = [[0.0; N]; N];
+    let mut yp = *y;
+    for j in 0..N {
+        let yj = y[j];
+        yp[j] = yj + sqrt_eps * yj.abs().max(scale[j]);
+        let delta = yp[j] - yj;
+        let fp = sys.rhs(t, &yp);
+        let inv = 1.0 / delta;
+        for (row, (fpi, fi)) in jac.iter_mut().zip(fp.iter().zip(f.iter())) {
+            row[j] = (fpi - fi) * inv;
+        }
+        yp[j] = yj;
+    }
+    jac
+}
+
+/// Forward-difference time derivative `∂f/∂t ≈ (f(t + δ, y) − f(t, y)) / δ`
+/// with `δ = √(ε · max(1e-5, |t|))` (the increment of `rodas.f`); `f` must be
+/// `f(t, y)`. Costs one call of `rhs`.
+#[inline]
+pub fn finite_difference_time_derivative<S, const N: usize>(
+    sys: &S,
+    t: f64,
+    y: &[f64; N],
+    f: &[f64; N],
+) -> [f64; N]
+where
+    S: OdeSystem<N> + ?Sized,
+{
+    let tp = t + (f64::EPSILON * t.abs().max(1e-5)).sqrt();
+    let delta = tp - t;
+    let fp = sys.rhs(tp, y);
+    let mut out = [0.0; N];
+    for i in 0..N {
+        out[i] = (fp[i] - f[i]) / delta;
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    struct Nl;
+    impl OdeSystem<2> for Nl {
+        fn rhs(&self, t: f64, y: &[f64; 2]) -> [f64; 2] {
+            [y[0] * y[1] + t.sin(), y[0].exp() - 3.0 * y[1] * y[1] * t]
+        }
+    }
+
+    #[test]
+    fn fd_jacobian_and_time_derivative_match_analytic() {
+        let (t, y) = (0.7, [0.3, -1.2]);
+        let f = Nl.rhs(t, &y);
+        let j = Nl.jacobian(t, &y, &f);
+        let exact = [[y[1], y[0]], [y[0].exp(), -6.0 * y[1] * t]];
+        for i in 0..2 {
+            for k in 0..2 {
+                let e = (j[i][k] - exact[i][k]).abs();
+                println!("J[{i}][{k}] = {} exact {} err {e:e}", j[i][k], exact[i][k]);
+                assert!(e < 1e-6 * (1.0 + exact[i][k].abs()));
+            }
+        }
+        let dt = finite_difference_time_derivative(&Nl, t, &y, &f);
+        let exact_dt = [t.cos(), -3.0 * y[1] * y[1]];
+        for i in 0..2 {
+            let e = (dt[i] - exact_dt[i]).abs();
+            println!("df/dt[{i}] = {} exact {} err {e:e}", dt[i], exact_dt[i]);
+            assert!(e < 1e-6 * (1.0 + exact_dt[i].abs()));
+        }
+        assert_eq!(Nl.time_derivative(t, &y, &f), None);
+    }
+}

@@ -1,0 +1,431 @@
+//! Reading a scenario file (MODEL.md §11) into a [`Scenario`].
+//!
+//! Scalar keys, their quantities and ranges come from the core's one parameter table,
+//! [`pneusim_core::parameters::PARAMETERS`]; this module only adds the file syntax: sections,
+//! unit strings, `simulation.method`, the `[[command]]` array, suggestions for misspelt keys
+//! and line numbers.
+
+use std::collections::{HashMap, HashSet};
+
+use pneusim_core::parameters::{self, PARAMETERS, ParamSpec, Quantity};
+use pneusim_core::params::{Command, Method, Scenario, Trigger};
+use pneusim_core::valve::{PortConnection, ValveCommand};
+use toml::Spanned;
+use toml::de::{DeTable, DeValue};
+
+use crate::error::{Diagnostic, Problem, ScenarioError};
+use crate::units::{self, Measure};
+
+/// Top-level keys that are not sections of scalar parameters.
+const TOP_LEVEL_KEYS: [&str; 3] = ["name", "description", "command"];
+/// Trigger keys of a command, with their quantity.
+pub(crate) const TRIGGER_KEYS: [(&str, Quantity); 3] = [
+    ("t", Quantity::Time),
+    ("when_position_above", Quantity::Length),
+    ("when_position_below", Quantity::Length),
+];
+/// Keys of a command entry.
+pub(crate) const COMMAND_KEYS: [&str; 6] = ["t", "when_position_above", "when_position_below", "u", "port_1", "port_2"];
+
+/// The sections of the parameter table, in table order.
+pub fn sections() -> Vec<&'static str> {
+    let mut out: Vec<&'static str> = Vec::new();
+    for p in PARAMETERS {
+        if !out.contains(&p.section) {
+            out.push(p.section);
+        }
+    }
+    out
+}
+
+/// Backticked, comma-separated list.
+pub(crate) fn tick_list<'a>(items: impl IntoIterator<Item = &'a str>) -> String {
+    items.into_iter().map(|s| format!("`{s}`")).collect::<Vec<_>>().join(", ")
+}
+
+fn quoted_list<'a>(items: impl IntoIterator<Item = &'a str>) -> String {
+    items.into_iter().map(|s| format!("\"{s}\"")).collect::<Vec<_>>().join(", ")
+}
+
+/// Reads a scenario file.
+///
+/// `default_name` becomes the scenario's name when the file has no `name` (usually the file
+/// stem). Keys not in the file keep their MODEL.md §9 defaults; an empty file is the default
+/// scenario with no commands. Gauge pressures (`"5 bar(g)"`) are resolved against the file's
+/// `exhaust.pressure` (or its default) after the whole file is read. Every problem found is
+/// returned, in file order; ranges and cross-field rules are those of
+/// [`Scenario::validate`].
+pub fn parse_scenario(text: &str, default_name: &str) -> Result<Scenario, ScenarioError> {
+    let doc = DeTable::parse(text).map_err(|e| {
+        let (line, column) = match e.span() {
+            Some(span) => {
+                let (l, c) = line_col(text, span.start);
+                (Some(l), Some(c))
+            }
+            None => (None, None),
+        };
+        ScenarioError::Syntax(Diagnostic {
+            line,
+            column,
+            problem: Problem::Syntax { message: e.message().trim().to_string() },
+        })
+    })?;
+    let mut r = Reader {
+        text,
+        scenario: Scenario::default(),
+        diagnostics: Vec::new(),
+        diagnosed: HashSet::new(),
+        seen: HashMap::new(),
+        gauges: Vec::new(),
+        command_index: Vec::new(),
+    };
+    r.scenario.name = default_name.to_string();
+    r.document(doc.get_ref());
+    r.finish()
+}
+
+/// Where a key was written and how.
+struct Seen {
+    offset: usize,
+    raw: String,
+}
+
+struct Reader<'t> {
+    text: &'t str,
+    scenario: Scenario,
+    /// (byte offset, diagnostic without line), sorted and given lines at the end.
+    diagnostics: Vec<(Option<usize>, Problem)>,
+    /// Keys with a diagnostic already (validation errors of these are not repeated).
+    diagnosed: HashSet<String>,
+    /// Every key given in the file.
+    seen: HashMap<String, Seen>,
+    /// Gauge pressures, resolved against the exhaust pressure at the end.
+    gauges: Vec<(&'static ParamSpec, f64)>,
+    /// 1-based file index of each command in `scenario.commands`.
+    command_index: Vec<usize>,
+}
+
+impl Reader<'_> {
+    fn raw(&self, span: std::ops::Range<usize>) -> String {
+        self.text.get(span).unwrap_or("").trim().to_string()
+    }
+
+    fn report(&mut self, offset: usize, problem: Problem) {
+        if let Some(k) = problem.key() {
+            self.diagnosed.insert(k.to_string());
+        }
+        self.diagnostics.push((Some(offset), problem));
+    }
+
+    fn note(&mut self, key: &str, value: &Spanned<DeValue<'_>>) -> String {
+        let raw = self.raw(value.span());
+        self.seen.insert(key.to_string(), Seen { offset: value.span().start, raw: raw.clone() });
+        raw
+    }
+
+    fn document(&mut self, doc: &DeTable<'_>) {
+        let sections = sections();
+        for (k, v) in doc.iter() {
+            let name = k.get_ref().as_ref();
+            match name {
+                "name" | "description" => {
+                    if let Some(s) = self.string(name, v, &[]) {
+                        if name == "name" {
+                            self.scenario.name = s;
+                        } else {
+                            self.scenario.description = s;
+                        }
+                    }
+                }
+                "command" => self.commands(v),
+                s if sections.contains(&s) => self.section(s, v),
+                _ => {
+                    let allowed: Vec<&str> = sections.iter().copied().chain(TOP_LEVEL_KEYS).collect();
+                    let suggestion = best_match(name, allowed.iter().copied(), 0.8)
+                        .map(str::to_string)
+                        .or_else(|| param_elsewhere(name, None));
+                    self.report(
+                        k.span().start,
+                        Problem::UnknownSection { section: name.to_string(), suggestion, allowed: tick_list(allowed) },
+                    );
+                }
+            }
+        }
+    }
+
+    /// Reads a string value; `allowed` (if not empty) is only used for the error message.
+    fn string(&mut self, key: &str, v: &Spanned<DeValue<'_>>, allowed: &[&str]) -> Option<String> {
+        let raw = self.note(key, v);
+        match v.get_ref() {
+            DeValue::String(s) => Some(s.to_string()),
+            other => {
+                let problem = Problem::NotAString {
+                    key: key.to_string(),
+                    value: raw,
+                    found: units::toml_type(other),
+                    allowed: quoted_list(allowed.iter().copied()),
+                };
+                self.report(v.span().start, problem);
+                None
+            }
+        }
+    }
+
+    /// Reads a string that must be one of `allowed`.
+    fn choice<T: Copy>(&mut self, key: &str, v: &Spanned<DeValue<'_>>, allowed: &[(T, &str)]) -> Option<T> {
+        let names: Vec<&str> = allowed.iter().map(|(_, n)| *n).collect();
+        let s = self.string(key, v, &names)?;
+        match allowed.iter().find(|(_, n)| *n == s) {
+            Some((t, _)) => Some(*t),
+            None => {
+                let raw = self.raw(v.span());
+                self.report(
+                    v.span().start,
+                    Problem::UnknownChoice { key: key.to_string(), value: raw, allowed: quoted_list(names) },
+                );
+                None
+            }
+        }
+    }
+
+    /// Reads a quantity; reports and returns `None` on failure.
+    fn measure(&mut self, key: &str, v: &Spanned<DeValue<'_>>, q: Quantity) -> Option<Measure> {
+        let raw = self.note(key, v);
+        match units::parse_value(v.get_ref(), q) {
+            Ok(m) => Some(m),
+            Err(error) => {
+                self.report(v.span().start, Problem::BadValue { key: key.to_string(), value: raw, error });
+                None
+            }
+        }
+    }
+
+    fn section(&mut self, section: &'static str, v: &Spanned<DeValue<'_>>) {
+        let DeValue::Table(table) = v.get_ref() else {
+            let problem = Problem::WrongStructure {
+                key: section.to_string(),
+                value: self.raw(v.span()),
+                expected: format!("a table `[{section}]`"),
+                found: units::toml_type(v.get_ref()),
+            };
+            self.report(v.span().start, problem);
+            return;
+        };
+        for (k, value) in table.iter() {
+            let key = k.get_ref().as_ref();
+            let path = format!("{section}.{key}");
+            if section == "simulation" && key == "method" {
+                if let Some(m) = self.choice(&path, value, &Method::ALL) {
+                    self.scenario.simulation.method = m;
+                }
+                continue;
+            }
+            let Some(spec) = parameters::find(section, key) else {
+                let mut allowed: Vec<&str> = PARAMETERS.iter().filter(|p| p.section == section).map(|p| p.key).collect();
+                if section == "simulation" {
+                    allowed.push("method");
+                }
+                let suggestion = best_match(key, allowed.iter().copied(), 0.8)
+                    .map(|s| format!("{section}.{s}"))
+                    .or_else(|| param_elsewhere(key, Some(section)));
+                self.report(k.span().start, Problem::UnknownKey { key: path, suggestion, allowed: tick_list(allowed) });
+                continue;
+            };
+            match self.measure(&path, value, spec.quantity) {
+                Some(Measure::Absolute(x)) => (spec.set)(&mut self.scenario, x),
+                Some(Measure::Gauge(g)) => {
+                    if spec.section == "exhaust" {
+                        let raw = self.raw(value.span());
+                        self.report(value.span().start, Problem::GaugeNotAllowed { key: path, value: raw });
+                    } else {
+                        self.gauges.push((spec, g));
+                    }
+                }
+                None => {}
+            }
+        }
+    }
+
+    fn commands(&mut self, v: &Spanned<DeValue<'_>>) {
+        let DeValue::Array(entries) = v.get_ref() else {
+            let problem = Problem::WrongStructure {
+                key: "command".into(),
+                value: self.raw(v.span()),
+                expected: "an array of tables `[[command]]`".into(),
+                found: units::toml_type(v.get_ref()),
+            };
+            self.report(v.span().start, problem);
+            return;
+        };
+        for (i, entry) in entries.iter().enumerate() {
+            self.command(i + 1, entry);
+        }
+    }
+
+    fn command(&mut self, n: usize, entry: &Spanned<DeValue<'_>>) {
+        let key = format!("command[{n}]");
+        let DeValue::Table(table) = entry.get_ref() else {
+            let problem = Problem::WrongStructure {
+                key,
+                value: self.raw(entry.span()),
+                expected: "a table with a trigger and an action".into(),
+                found: units::toml_type(entry.get_ref()),
+            };
+            self.report(entry.span().start, problem);
+            return;
+        };
+        let start = entry.span().start;
+        let mut triggers: Vec<&'static str> = Vec::new();
+        let mut trigger = None;
+        let mut spool: Option<Option<f64>> = None;
+        let mut ports: [Option<Option<PortConnection>>; 2] = [None, None];
+        let before = self.diagnostics.len();
+        for (k, value) in table.iter() {
+            let name = k.get_ref().as_ref();
+            let path = format!("{key}.{name}");
+            if let Some(&(tk, q)) = TRIGGER_KEYS.iter().find(|(tk, _)| *tk == name) {
+                triggers.push(tk);
+                let x = self.absolute(&path, value, q);
+                trigger = x.map(|x| match tk {
+                    "t" => Trigger::Time(x),
+                    "when_position_above" => Trigger::PositionAbove(x),
+                    _ => Trigger::PositionBelow(x),
+                });
+            } else if name == "u" {
+                spool = Some(self.absolute(&path, value, Quantity::Dimensionless));
+            } else if let Some(p) = ["port_1", "port_2"].iter().position(|p| *p == name) {
+                ports[p] = Some(self.choice(&path, value, &PortConnection::ALL));
+            } else {
+                let suggestion = best_match(name, COMMAND_KEYS, 0.8)
+                    .or(match name {
+                        "time" | "at" => Some("t"),
+                        "spool" | "command" => Some("u"),
+                        _ => None,
+                    })
+                    .map(|s| format!("{key}.{s}"));
+                self.report(k.span().start, Problem::UnknownKey { key: path, suggestion, allowed: tick_list(COMMAND_KEYS) });
+            }
+        }
+        match triggers.len() {
+            0 => self.report(start, Problem::MissingTrigger { key: key.clone() }),
+            1 => {}
+            _ => self.report(start, Problem::MultipleTriggers { key: key.clone(), triggers }),
+        }
+        let port_keys: Vec<&str> = ["port_1", "port_2"].into_iter().zip(&ports).filter(|(_, p)| p.is_some()).map(|(k, _)| k).collect();
+        let action = match (spool, port_keys.is_empty()) {
+            (None, true) => {
+                self.report(start, Problem::MissingAction { key: key.clone() });
+                None
+            }
+            (Some(_), false) => {
+                self.report(start, Problem::ConflictingAction { key: key.clone(), ports: tick_list(port_keys) });
+                None
+            }
+            (Some(u), true) => u.map(ValveCommand::Spool),
+            (None, false) => Some(ValveCommand::Ports { port_1: ports[0].flatten(), port_2: ports[1].flatten() }),
+        };
+        if let (true, Some(trigger), Some(action)) = (self.diagnostics.len() == before, trigger, action) {
+            self.scenario.commands.push(Command { trigger, action });
+            self.command_index.push(n);
+        }
+    }
+
+    /// Reads a quantity that cannot be a gauge pressure.
+    fn absolute(&mut self, key: &str, v: &Spanned<DeValue<'_>>, q: Quantity) -> Option<f64> {
+        match self.measure(key, v, q)? {
+            Measure::Absolute(x) => Some(x),
+            Measure::Gauge(_) => {
+                let raw = self.raw(v.span());
+                self.report(v.span().start, Problem::GaugeNotAllowed { key: key.to_string(), value: raw });
+                None
+            }
+        }
+    }
+
+    fn finish(mut self) -> Result<Scenario, ScenarioError> {
+        let exhaust = self.scenario.params.sources.exhaust_pressure;
+        for (spec, g) in std::mem::take(&mut self.gauges) {
+            (spec.set)(&mut self.scenario, Measure::Gauge(g).resolve(exhaust));
+        }
+        if let Err(errors) = self.scenario.validate() {
+            for e in errors {
+                let key = self.file_key(&e.key);
+                if self.diagnosed.contains(&key) {
+                    continue;
+                }
+                let (offset, value) = match self.seen.get(&key) {
+                    Some(seen) => (Some(seen.offset), seen.raw.clone()),
+                    None => (None, format!("{}{} (default)", e.value, si_unit_suffix(&key))),
+                };
+                self.diagnosed.insert(key.clone());
+                self.diagnostics.push((offset, Problem::OutOfRange { key, value, allowed: e.allowed }));
+            }
+        }
+        if self.diagnostics.is_empty() {
+            return Ok(self.scenario);
+        }
+        self.diagnostics.sort_by_key(|(offset, _)| offset.unwrap_or(usize::MAX));
+        let text = self.text;
+        let diagnostics = self
+            .diagnostics
+            .into_iter()
+            .map(|(offset, problem)| {
+                let lc = offset.map(|o| line_col(text, o));
+                Diagnostic { line: lc.map(|l| l.0), column: lc.map(|l| l.1), problem }
+            })
+            .collect();
+        Err(ScenarioError::Invalid(diagnostics))
+    }
+
+    /// Maps a key of `Scenario::validate` (`command[k]` = k-th command read) to the file's key
+    /// (`command[n]` = n-th `[[command]]` entry; they differ when an entry had errors).
+    fn file_key(&self, key: &str) -> String {
+        if let Some(rest) = key.strip_prefix("command[") {
+            if let Some((k, tail)) = rest.split_once(']') {
+                if let Some(&n) = k.parse::<usize>().ok().and_then(|k| self.command_index.get(k.wrapping_sub(1))) {
+                    return format!("command[{n}]{tail}");
+                }
+            }
+        }
+        key.to_string()
+    }
+}
+
+/// " Pa", " m", … for a parameter key; "" for dimensionless ones and unknown keys.
+fn si_unit_suffix(key: &str) -> String {
+    let q = key.split_once('.').and_then(|(s, k)| parameters::find(s, k)).map(|p| p.quantity);
+    match q {
+        Some(q) if q != Quantity::Dimensionless => format!(" {}", q.si_unit()),
+        _ => String::new(),
+    }
+}
+
+/// The candidate most similar to `written` (Jaro–Winkler, case-insensitive), if at least
+/// `threshold`.
+fn best_match<'a>(written: &str, candidates: impl IntoIterator<Item = &'a str>, threshold: f64) -> Option<&'a str> {
+    let w = written.to_lowercase();
+    candidates
+        .into_iter()
+        .map(|c| (strsim::jaro_winkler(&w, &c.to_lowercase()), c))
+        .filter(|(score, _)| *score >= threshold)
+        .max_by(|a, b| a.0.total_cmp(&b.0))
+        .map(|(_, c)| c)
+}
+
+/// A parameter of another section whose key is (nearly) `key`: `[cylinder] mass = …` →
+/// `load.mass`.
+fn param_elsewhere(key: &str, not_in: Option<&str>) -> Option<String> {
+    let candidates = PARAMETERS.iter().filter(|p| Some(p.section) != not_in);
+    let keys: Vec<&str> = candidates.clone().map(|p| p.key).collect();
+    let best = best_match(key, keys, 0.9)?;
+    candidates.into_iter().find(|p| p.key == best).map(|p| p.path())
+}
+
+/// 1-based line and column (in characters) of byte `offset` of `text`.
+pub(crate) fn line_col(text: &str, offset: usize) -> (usize, usize) {
+    let offset = offset.min(text.len());
+    let before = text.get(..offset).unwrap_or(text);
+    let line = before.matches('\n').count() + 1;
+    let line_start = before.rfind('\n').map_or(0, |i| i + 1);
+    (line, before[line_start..].chars().count() + 1)
+}
