@@ -19,7 +19,6 @@ use plotters::style::text_anchor::{HPos, Pos, VPos};
 use pneusim_core::trace::Trace;
 
 /// Width and height of a figure [px] (SVG user units for `.svg`).
-#[allow(dead_code)] // used by main.rs once the `paper` command lands
 pub const FIGURE_SIZE: (u32, u32) = (1000, 800);
 
 /// Font family name under which the embedded font is registered.
@@ -34,9 +33,43 @@ const MAX_BUCKETS: usize = 2000;
 /// 1 bar in Pa.
 const BAR: f64 = 1e5;
 
+/// Image file format of a figure.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Format {
+    /// Bitmap (PNG), 1000×800 px.
+    Png,
+    /// Vector graphics (SVG).
+    Svg,
+}
+
+impl Format {
+    /// File name extension, without the dot: "png" or "svg".
+    pub fn extension(self) -> &'static str {
+        match self {
+            Format::Png => "png",
+            Format::Svg => "svg",
+        }
+    }
+
+    /// The format that the extension of `path` names (case-insensitive), if any.
+    pub fn from_path(path: &Path) -> Option<Format> {
+        let extension = path.extension()?.to_str()?.to_ascii_lowercase();
+        match extension.as_str() {
+            "png" => Some(Format::Png),
+            "svg" => Some(Format::Svg),
+            _ => None,
+        }
+    }
+}
+
+impl std::fmt::Display for Format {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.extension())
+    }
+}
+
 /// Errors of figure drawing.
 #[derive(Debug, thiserror::Error)]
-#[allow(dead_code)] // used by main.rs once the `paper` command lands
 pub enum PlotError {
     /// The trace (or one of the traces) has no samples.
     #[error("cannot plot {label:?}: the trace has no samples")]
@@ -65,7 +98,6 @@ pub enum PlotError {
 ///
 /// Panel (a): p1 and p2 [bar, absolute] against t [s]. Panel (b): the `force` column F_c [N]
 /// on the left axis and v [m/s] on the right axis, against t [s].
-#[allow(dead_code)] // used by main.rs once the `paper` command lands
 pub fn paper_figure(trace: &Trace, title: &str, path: &Path) -> Result<(), PlotError> {
     let data = TraceCurves::new("trace", trace)?;
     let palette = Palette::PerQuantity;
@@ -74,7 +106,6 @@ pub fn paper_figure(trace: &Trace, title: &str, path: &Path) -> Result<(), PlotE
 
 /// Draws several traces overlaid in the layout of [`paper_figure`], one colour per trace;
 /// p1 and F_c solid, p2 and v dashed. `traces` holds (legend label, trace) pairs.
-#[allow(dead_code)] // used by main.rs once the `paper` command lands
 pub fn comparison_figure(
     traces: &[(&str, &Trace)],
     title: &str,
@@ -246,19 +277,18 @@ fn render(
     register_embedded_font()?;
     let backend_error =
         |message: String| PlotError::Backend { path: path.to_path_buf(), message };
-    let extension = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
-    match extension.as_deref() {
-        Some("png") => {
+    match Format::from_path(path) {
+        Some(Format::Png) => {
             let root = BitMapBackend::new(path, FIGURE_SIZE).into_drawing_area();
             draw(&root, data, palette, title).map_err(|e| backend_error(e.to_string()))?;
             root.present().map_err(|e| backend_error(e.to_string()))
         }
-        Some("svg") => {
+        Some(Format::Svg) => {
             let root = SVGBackend::new(path, FIGURE_SIZE).into_drawing_area();
             draw(&root, data, palette, title).map_err(|e| backend_error(e.to_string()))?;
             root.present().map_err(|e| backend_error(e.to_string()))
         }
-        _ => Err(PlotError::UnsupportedFormat { path: path.to_path_buf() }),
+        None => Err(PlotError::UnsupportedFormat { path: path.to_path_buf() }),
     }
 }
 

@@ -385,3 +385,203 @@ pub fn pretty(value: f64, q: Quantity) -> String {
     }
     si()
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn si(text: &str, q: Quantity) -> f64 {
+        match parse_str(text, q) {
+            Ok(Measure::Absolute(v)) => v,
+            other => panic!("{text:?} as {q:?}: {other:?}"),
+        }
+    }
+
+    fn close(a: f64, b: f64) -> bool {
+        (a - b).abs() <= 1e-12 * b.abs().max(1e-300)
+    }
+
+    #[test]
+    fn every_unit_spelling_converts() {
+        let cases: &[(Quantity, &[(&str, f64)])] = &[
+            (Quantity::Pressure, &[("Pa", 1.0), ("kPa", 1e3), ("MPa", 1e6), ("bar", 1e5), ("psi", 6894.757293168361)]),
+            (Quantity::Length, &[("m", 1.0), ("cm", 1e-2), ("mm", 1e-3), ("µm", 1e-6), ("um", 1e-6), ("μm", 1e-6)]),
+            (Quantity::Area, &[("m²", 1.0), ("m^2", 1.0), ("m2", 1.0), ("cm²", 1e-4), ("cm^2", 1e-4), ("cm2", 1e-4),
+                ("mm²", 1e-6), ("mm^2", 1e-6), ("mm2", 1e-6)]),
+            (Quantity::Volume, &[("m³", 1.0), ("m^3", 1.0), ("m3", 1.0), ("l", 1e-3), ("L", 1e-3), ("dm³", 1e-3),
+                ("dm^3", 1e-3), ("dm3", 1e-3), ("cm³", 1e-6), ("cm^3", 1e-6), ("cm3", 1e-6), ("ml", 1e-6),
+                ("mL", 1e-6), ("mm³", 1e-9), ("mm3", 1e-9)]),
+            (Quantity::Mass, &[("kg", 1.0), ("g", 1e-3)]),
+            (Quantity::Time, &[("s", 1.0), ("ms", 1e-3), ("µs", 1e-6), ("us", 1e-6)]),
+            (Quantity::Force, &[("N", 1.0), ("kN", 1e3)]),
+            (Quantity::Velocity, &[("m/s", 1.0), ("mm/s", 1e-3)]),
+            (Quantity::Damping, &[("N·s/m", 1.0), ("N*s/m", 1.0), ("Ns/m", 1.0), ("N s/m", 1.0), ("N*s/mm", 1e3)]),
+            (Quantity::Temperature, &[("K", 1.0)]),
+            (Quantity::GasConstant, &[("J/(kg·K)", 1.0), ("J/(kg*K)", 1.0), ("J/kg/K", 1.0)]),
+            (Quantity::Viscosity, &[("Pa·s", 1.0), ("Pa*s", 1.0), ("mPa·s", 1e-3), ("µPa·s", 1e-6)]),
+            (Quantity::Dimensionless, &[("%", 1e-2)]),
+        ];
+        for (q, units) in cases {
+            for (unit, factor) in *units {
+                for text in [format!("2.5 {unit}"), format!("2.5{unit}"), format!("  2.5   {unit} ")] {
+                    let v = si(&text, *q);
+                    assert!(close(v, 2.5 * factor), "{text:?} as {q:?}: got {v}, expected {}", 2.5 * factor);
+                }
+            }
+            // Every listed spelling is covered by this test.
+            for unit in units_for(*q).iter().flat_map(|u| u.names) {
+                assert!(parse_str(&format!("1 {unit}"), *q).is_ok(), "{unit} as {q:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn celsius_adds_273_15() {
+        assert!(close(si("20 °C", Quantity::Temperature), 293.15));
+        assert!(close(si("20 degC", Quantity::Temperature), 293.15));
+        assert!(close(si("-273.15 °C", Quantity::Temperature) + 1.0, 1.0));
+        assert!(matches!(parse_str("20 C", Quantity::Temperature), Err(ValueError::UnknownUnit { .. })));
+    }
+
+    #[test]
+    fn gauge_pressures_are_relative_to_exhaust() {
+        for text in ["5 bar(g)", "5 barg", "5bar(g)", "500 kPa(g)", "0.5 MPa(g)", "500000 Pa(g)", "5 bar (g)"] {
+            let m = parse_str(text, Quantity::Pressure).unwrap();
+            assert!(matches!(m, Measure::Gauge(g) if close(g, 5e5)), "{text}: {m:?}");
+            assert!(close(m.resolve(1e5), 6e5));
+        }
+        let psig = parse_str("10 psig", Quantity::Pressure).unwrap();
+        assert_eq!(psig, parse_str("10 psi(g)", Quantity::Pressure).unwrap());
+        assert!(close(psig.resolve(0.0), 68947.57293168361));
+        assert!(matches!(parse_str("5 mm(g)", Quantity::Length), Err(ValueError::UnknownUnit { .. })));
+        assert_eq!(Measure::Absolute(3.0).resolve(1e5), 3.0);
+    }
+
+    #[test]
+    fn numbers_in_strings() {
+        assert!(close(si("1e5 Pa", Quantity::Pressure), 1e5));
+        assert!(close(si("1.5E-3 m", Quantity::Length), 1.5e-3));
+        assert!(close(si("-2 N", Quantity::Force), -2.0));
+        assert!(close(si("+.5 s", Quantity::Time), 0.5));
+        assert!(close(si("5. mm", Quantity::Length), 5e-3));
+        assert!(close(si("0.7", Quantity::Dimensionless), 0.7));
+        assert!(close(si("70 %", Quantity::Dimensionless), 0.7));
+    }
+
+    #[test]
+    fn rejects_wrong_unit_naming_both_quantities() {
+        let e = parse_str("6 bar", Quantity::Length).unwrap_err();
+        assert_eq!(
+            e,
+            ValueError::WrongUnit {
+                unit: "bar".into(),
+                unit_is: "a pressure",
+                expected: "a length",
+                units: "m, cm, mm, µm".into()
+            }
+        );
+        assert_eq!(e.to_string(), "wrong unit `bar` (a pressure); expected a length in m, cm, mm, µm");
+        assert!(matches!(parse_str("2 kg", Quantity::Time), Err(ValueError::WrongUnit { unit_is: "a mass", .. })));
+        assert!(matches!(parse_str("5 mm", Quantity::Area), Err(ValueError::WrongUnit { .. })));
+    }
+
+    #[test]
+    fn rejects_unknown_unit() {
+        let e = parse_str("25 inch", Quantity::Length).unwrap_err();
+        assert!(matches!(&e, ValueError::UnknownUnit { unit, .. } if unit == "inch"), "{e:?}");
+        assert!(e.to_string().contains("expected a length in m, cm, mm, µm"), "{e}");
+        assert!(matches!(parse_str("5 BAR", Quantity::Pressure), Err(ValueError::UnknownUnit { .. })));
+    }
+
+    #[test]
+    fn rejects_malformed_numbers() {
+        for text in ["", "bar", "six bar", "- 5 bar", ".bar", "1.2.3 bar", "1,5 bar", "e5 Pa", "nan bar", "inf Pa", "NaN"] {
+            assert!(
+                matches!(parse_str(text, Quantity::Pressure), Err(ValueError::MalformedNumber { .. })),
+                "{text:?}: {:?}",
+                parse_str(text, Quantity::Pressure)
+            );
+        }
+        assert!(matches!(parse_str("nan", Quantity::Dimensionless), Err(ValueError::MalformedNumber { .. })));
+    }
+
+    #[test]
+    fn rejects_missing_unit() {
+        let e = parse_str("0.025", Quantity::Length).unwrap_err();
+        assert!(matches!(e, ValueError::MissingUnit { si: "m", .. }), "{e:?}");
+    }
+
+    #[test]
+    fn rejects_non_finite() {
+        assert_eq!(parse_str("1e999 Pa", Quantity::Pressure), Err(ValueError::NotFinite));
+        assert_eq!(parse_str("1e306 MPa", Quantity::Pressure), Err(ValueError::NotFinite));
+        for lit in ["nan", "inf", "-inf", "+inf", "+nan", "1e999"] {
+            let doc = format!("x = {lit}");
+            let t = toml::de::DeTable::parse(&doc).unwrap();
+            let v = t.get_ref().get("x").unwrap();
+            assert_eq!(parse_value(v.get_ref(), Quantity::Length), Err(ValueError::NotFinite), "{lit}");
+        }
+    }
+
+    #[test]
+    fn toml_numbers_are_si() {
+        let doc = "a = 3\nb = 0.025\nc = 0x10\nd = -7\ne = 1_000";
+        let t = toml::de::DeTable::parse(doc).unwrap();
+        let get = |k: &str| parse_value(t.get_ref().get(k).unwrap().get_ref(), Quantity::Length).unwrap();
+        assert_eq!(get("a"), Measure::Absolute(3.0));
+        assert_eq!(get("b"), Measure::Absolute(0.025));
+        assert_eq!(get("c"), Measure::Absolute(16.0));
+        assert_eq!(get("d"), Measure::Absolute(-7.0));
+        assert_eq!(get("e"), Measure::Absolute(1000.0));
+    }
+
+    #[test]
+    fn rejects_wrong_toml_types() {
+        let doc = "a = true\nb = [1, 2]\nc = { x = 1 }\nd = 1979-05-27";
+        let t = toml::de::DeTable::parse(doc).unwrap();
+        for (k, found) in [("a", "a boolean"), ("b", "an array"), ("c", "a table"), ("d", "a date-time")] {
+            let v = t.get_ref().get(k).unwrap();
+            assert_eq!(parse_value(v.get_ref(), Quantity::Mass), Err(ValueError::WrongType { found }));
+        }
+    }
+
+    #[test]
+    fn pretty_picks_readable_units() {
+        assert_eq!(pretty(6e5, Quantity::Pressure), "6 bar");
+        assert_eq!(pretty(0.025, Quantity::Length), "25 mm");
+        assert_eq!(pretty(0.3, Quantity::Length), "0.3 m");
+        assert_eq!(pretty(10e-6, Quantity::Length), "10 µm");
+        assert_eq!(pretty(10e-6, Quantity::Area), "10 mm²");
+        assert_eq!(pretty(5e-6, Quantity::Volume), "5 cm³");
+        assert_eq!(pretty(1e-4, Quantity::Time), "0.1 ms");
+        assert_eq!(pretty(1e-3, Quantity::Velocity), "1 mm/s");
+        assert_eq!(pretty(0.0, Quantity::Force), "0 N");
+        assert_eq!(pretty(1.81e-5, Quantity::Viscosity), "18.1 µPa·s");
+        assert_eq!(pretty(287.05, Quantity::GasConstant), "287.05 J/(kg·K)");
+        assert_eq!(pretty(1.4, Quantity::Dimensionless), "1.4");
+        assert_eq!(pretty(1e-6, Quantity::Dimensionless), "1e-6");
+        assert_eq!(format_number(0.025 / 1e-3), "25");
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn pretty_round_trips(mantissa in 1.0f64..10.0, exp in -9i32..9, neg: bool, qi in 0usize..13) {
+            let q = ALL_QUANTITIES[qi];
+            let v = if neg { -1.0 } else { 1.0 } * mantissa * 10f64.powi(exp);
+            let text = pretty(v, q);
+            let back = parse_str(&text, q).unwrap().resolve(0.0);
+            proptest::prop_assert!((back - v).abs() <= 1e-10 * v.abs(), "{} -> {} -> {}", v, text, back);
+        }
+
+        #[test]
+        fn formatted_numbers_parse_back_with_every_unit(v in -1e6f64..1e6, qi in 0usize..13) {
+            let q = ALL_QUANTITIES[qi];
+            for unit in units_for(q) {
+                let text = format!("{v} {}", unit.names[0]);
+                let back = parse_str(&text, q).unwrap().resolve(0.0);
+                let expected = v * unit.factor + unit.offset;
+                proptest::prop_assert!((back - expected).abs() <= 1e-12 * expected.abs().max(1.0));
+            }
+        }
+    }
+}

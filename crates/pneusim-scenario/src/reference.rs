@@ -1,0 +1,113 @@
+//! The scenario-file reference (every key with unit, default, range, unit strings and
+//! description) as Markdown, generated from the core's parameter table for the README.
+
+use pneusim_core::parameters::{PARAMETERS, Quantity};
+use pneusim_core::params::Method;
+use pneusim_core::valve::PortConnection;
+
+use crate::scenario::tick_list;
+use crate::units::{all_spellings, pretty};
+
+fn unit_cell(q: Quantity) -> &'static str {
+    q.si_unit()
+}
+
+fn spellings_cell(q: Quantity) -> String {
+    let list = all_spellings(q);
+    if q == Quantity::Dimensionless { format!("plain number, {}", tick_list(list)) } else { tick_list(list) }
+}
+
+fn quoted(names: impl IntoIterator<Item = &'static str>) -> String {
+    names.into_iter().map(|n| format!("`\"{n}\"`")).collect::<Vec<_>>().join(", ")
+}
+
+/// The Markdown reference of scenario files: a table of every section key (`section.key`, SI
+/// unit, default with unit, allowed range, accepted unit strings, description), the top-level
+/// keys, and a table of the `[[command]]` keys. Ends with a newline.
+pub fn scenario_reference_markdown() -> String {
+    let mut out = String::new();
+    out += "A value is a number in SI units or a string `\"<number> <unit>\"` (for example `\"6 bar\"`, \
+`\"25 mm\"`). Pressures are absolute; a gauge pressure says so (`\"5 bar(g)\"`, `\"5 barg\"`, \
+`\"72 psi(g)\"`) and means `exhaust.pressure` plus the value. `nan` and `inf` are rejected. \
+Every key is optional; a file states only what differs from the defaults.\n\n";
+    out += "| key | unit | default | allowed | unit strings | description |\n";
+    out += "|---|---|---|---|---|---|\n";
+    out += "| `name` | – | file stem | a string | – | Short name of the scenario |\n";
+    out += "| `description` | – | empty | a string | – | Free text |\n";
+    for p in PARAMETERS {
+        let unit = unit_cell(p.quantity);
+        out += &format!(
+            "| `{}` | {} | {} | {} | {} | {} |\n",
+            p.path(),
+            unit,
+            pretty(p.default, p.quantity),
+            p.range.describe(unit),
+            spellings_cell(p.quantity),
+            p.description
+        );
+        if p.section == "simulation" && p.key == "atol" {
+            out += &format!(
+                "| `simulation.method` | – | `\"{}\"` | one of {} | – | Integration method |\n",
+                Method::default().name(),
+                quoted(Method::ALL.iter().map(|(_, n)| *n))
+            );
+        }
+    }
+    out += "\nEach `[[command]]` entry holds exactly one trigger (`t`, `when_position_above`, \
+`when_position_below`) and either `u` or one or both of `port_1`, `port_2`. Commands fire once, \
+in file order when simultaneous; before the first one the valve is closed.\n\n";
+    out += "| key | unit | allowed | unit strings | description |\n";
+    out += "|---|---|---|---|---|\n";
+    let ports = quoted(PortConnection::ALL.iter().map(|(_, n)| *n));
+    let rows: [(&str, Quantity, String, &str); 6] = [
+        ("t", Quantity::Time, "a finite time ≥ 0 s".into(), "Trigger: fire at time t"),
+        ("when_position_above", Quantity::Length, "a finite position".into(), "Trigger: fire the first time x ≥ this"),
+        ("when_position_below", Quantity::Length, "a finite position".into(), "Trigger: fire the first time x ≤ this"),
+        ("u", Quantity::Dimensionless, "a number in [-1, 1]".into(), "Spool command: 0 closed centre, +1 chamber 1 to supply and 2 to exhaust, −1 the reverse"),
+        ("port_1", Quantity::Dimensionless, format!("one of {ports}"), "Connect chamber 1 to supply, exhaust or nothing"),
+        ("port_2", Quantity::Dimensionless, format!("one of {ports}"), "Connect chamber 2 to supply, exhaust or nothing"),
+    ];
+    for (key, q, allowed, desc) in rows {
+        let (unit, spellings) = if key.starts_with("port") { ("–".to_string(), "–".to_string()) } else { (unit_cell(q).to_string(), spellings_cell(q)) };
+        out += &format!("| `command.{key}` | {unit} | {allowed} | {spellings} | {desc} |\n");
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn reference_lists_every_key() {
+        let md = scenario_reference_markdown();
+        for p in PARAMETERS {
+            assert!(md.contains(&format!("`{}`", p.path())), "missing {}", p.path());
+        }
+        for k in crate::scenario::COMMAND_KEYS {
+            assert!(md.contains(&format!("`command.{k}`")), "missing command.{k}");
+        }
+        assert!(md.contains("| `cylinder.bore` | m | 25 mm |"), "{md}");
+        assert!(md.contains("| `supply.pressure` | Pa | 6 bar |"), "{md}");
+    }
+
+    /// The README must carry the generated reference verbatim between its markers.
+    /// Ignored until the README exists: un-ignore then (and paste the output of
+    /// `scenario_reference_markdown()` between the markers).
+    #[test]
+    #[ignore = "README.md does not exist yet"]
+    fn readme_contains_generated_reference() {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../README.md");
+        let readme = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("cannot read {path}: {e}"));
+        let (start, end) = ("<!-- scenario-reference:start -->", "<!-- scenario-reference:end -->");
+        let from = readme.find(start).unwrap_or_else(|| panic!("{path} has no {start}")) + start.len();
+        let to = readme[from..].find(end).unwrap_or_else(|| panic!("{path} has no {end} after {start}")) + from;
+        let expected = scenario_reference_markdown();
+        assert_eq!(
+            readme[from..to].trim_matches('\n'),
+            expected.trim_matches('\n'),
+            "README scenario reference is stale; replace the text between the markers with \
+             the output of pneusim_scenario::scenario_reference_markdown()"
+        );
+    }
+}

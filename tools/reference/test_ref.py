@@ -1,0 +1,334 @@
+#!/usr/bin/env python3
+"""Self-tests of the reference implementation (MODEL.md §12 facts and the §6/§7 machinery).
+
+Run with `python3 -m pytest tools/reference` or `python3 tools/reference/test_ref.py`.
+"""
+import math
+import os
+import subprocess
+import sys
+import tempfile
+
+import numpy as np
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, HERE)
+
+import pneusim_ref as pr  # noqa: E402
+from pneusim_ref import FREE, LEFT, RIGHT  # noqa: E402
+
+
+def scen(d):
+    return pr.scenario_from_dict(d, strict=True)
+
+
+def model(d=None):
+    return pr.Model(scen(d or {}))
+
+
+def states(d, **kw):
+    table, res = pr.run(scen(d), **kw)
+    return table, res
+
+
+def events_text(res):
+    return [(t, msg) for t, msg in res.events]
+
+
+# --------------------------------------------------------------------------- §2
+def test_constants():
+    m = model()
+    assert abs(m.C1 - 0.040418) < 5e-7, m.C1
+    assert abs(m.C2 - 0.156174) < 5e-7, m.C2
+    assert abs(m.b - 0.528282) < 5e-7, m.b
+
+
+def test_cm_continuity():
+    m = model()
+    for r0 in (m.b, m.r_lam):
+        lo, hi = m.Cm(r0 * (1 - 1e-12)), m.Cm(r0 * (1 + 1e-12))
+        assert abs(lo - hi) < 1e-9 * m.C1, (r0, lo, hi)
+    assert m.Cm(1.0) == 0.0
+    # monotone non-increasing on [0, 1]
+    r = np.linspace(0, 1, 20001)
+    c = np.array([m.Cm(x) for x in r])
+    assert np.all(np.diff(c) <= 1e-15)
+
+
+def test_q_properties():
+    m = model()
+    a = 1e-5
+    for p in (1e5, 3.3e5, 6e5):
+        assert m.q(p, p, a) == 0.0
+    rng = np.random.default_rng(1)
+    for _ in range(200):
+        pu, pd = rng.uniform(0.5e5, 8e5, 2)
+        assert abs(m.q(pu, pd, a) + m.q(pd, pu, a)) <= 1e-15 * abs(m.q(pu, pd, a)) + 1e-20
+    # monotone in p_u - p_d at fixed p_d, and at fixed p_u
+    pu = np.linspace(0.5e5, 8e5, 4001)
+    qs = np.array([m.q(x, 3e5, a) for x in pu])
+    assert np.all(np.diff(qs) > 0)
+    qs = np.array([m.q(3e5, x, a) for x in pu])
+    assert np.all(np.diff(qs) < 0)
+    # choked value
+    assert abs(m.q(6e5, 1e5, a) - 0.7 * a * 6e5 * m.C1 / math.sqrt(293.15)) < 1e-15
+
+
+# --------------------------------------------------------------------------- §12 chamber facts
+def test_closed_valve_no_leak_no_motion():
+    tab, res = states({"leakage": {"gap": 0}, "initial": {"position": 0.15, "p1": 3e5, "p2": 3e5}})
+    assert np.all(tab[:, 3] == 3e5) and np.all(tab[:, 4] == 3e5)
+    assert np.allclose(tab[:, 1], 0.15, rtol=0, atol=1e-15) and np.all(np.abs(tab[:, 2]) < 1e-15)
+
+
+def test_closed_valve_leak_held_mass_conserved():
+    d = {"initial": {"position": 0, "p1": "1 bar", "p2": "4 bar"}, "simulation": {"duration": "2 s"}}
+    tab, res = states(d)
+    m = res.model
+    assert res.segments and all(s.mode == LEFT for s in res.segments)
+    x = tab[:, 1]
+    V1 = m.V01 + m.A * x
+    V2 = m.V02 + m.A * (m.L - x)
+    mass = (tab[:, 3] * V1 + tab[:, 4] * V2) / m.RT
+    assert np.max(np.abs(mass - mass[0])) < 1e-9 * mass[0]
+    dp = tab[:, 4] - tab[:, 3]
+    assert np.all(np.diff(dp) <= 1e-6) and dp[-1] < 0.5 * dp[0]
+
+
+def test_closed_chambers_moving_isothermal():
+    d = {"leakage": {"gap": 0}, "load": {"coulomb_friction": 0},
+         "initial": {"position": 0.15, "velocity": 1.0, "p1": 3e5, "p2": 3e5}}
+    tab, res = states(d)
+    m = res.model
+    assert all(s.mode == FREE for s in res.segments)
+    x = tab[:, 1]
+    assert np.ptp(x) > 0.01
+    pv1 = tab[:, 3] * (m.V01 + m.A * x)
+    pv2 = tab[:, 4] * (m.V02 + m.A * (m.L - x))
+    assert np.max(np.abs(pv1 / pv1[0] - 1)) < 1e-8
+    assert np.max(np.abs(pv2 / pv2[0] - 1)) < 1e-8
+
+
+def test_mass_balance():
+    d = {"simulation": {"duration": "0.25 s", "output_interval": "2 us"},
+         "initial": {"p1": "1 bar", "p2": "6 bar"}, "command": [{"t": 0, "u": 1.0}]}
+    tab, res = states(d)
+    m = res.model
+    areas = (m.a_max, 0.0, 0.0, m.a_max)
+    t, x, p1, p2 = tab[:, 0], tab[:, 1], tab[:, 3], tab[:, 4]
+    md = np.array([m.mdots(a, b, areas) for a, b in zip(p1, p2)])
+    from scipy.integrate import cumulative_trapezoid
+    for i, (p, V) in enumerate(((p1, m.V01 + m.A * x), (p2, m.V02 + m.A * (m.L - x)))):
+        mass = p * V / m.RT
+        integ = cumulative_trapezoid(md[:, i], t, initial=0.0)
+        err = np.max(np.abs(mass - mass[0] - integ))
+        assert err < 1e-6 * np.ptp(mass), (i, err, np.ptp(mass))
+    # the run includes a release and an impact
+    kinds = " ".join(msg for _, msg in res.events)
+    assert "release" in kinds and "impact" in kinds
+
+
+def test_small_oscillation_frequency():
+    d = {"leakage": {"gap": 0}, "load": {"coulomb_friction": 0, "viscous_friction": 0},
+         "initial": {"position": 0.15, "velocity": 1e-4, "p1": 3e5, "p2": 3e5},
+         "simulation": {"duration": "0.3 s", "output_interval": "10 us"}}
+    tab, res = states(d)
+    m = res.model
+    V1 = m.V01 + m.A * 0.15
+    V2 = m.V02 + m.A * 0.15
+    omega = math.sqrt(m.A ** 2 * (3e5 / V1 + 3e5 / V2) / m.M)
+    t, v = tab[:, 0], tab[:, 2]
+    # downward zero crossings of v (maxima of x), linear interpolation
+    k = np.nonzero((v[:-1] > 0) & (v[1:] <= 0))[0]
+    tc = t[k] - v[k] * (t[k + 1] - t[k]) / (v[k + 1] - v[k])
+    period = (tc[-1] - tc[0]) / (len(tc) - 1)
+    assert len(tc) >= 5
+    assert abs(2 * math.pi / period / omega - 1) < 1e-4, (2 * math.pi / period, omega)
+
+
+def test_held_at_stop_pressures_to_supply_and_exhaust():
+    d = {"leakage": {"gap": 0}, "load": {"force": "300 N"}, "simulation": {"duration": "1 s"},
+         "command": [{"t": 0, "u": 1}]}
+    tab, res = states(d)
+    assert all(s.mode == LEFT for s in res.segments)
+    assert abs(tab[-1, 3] - 6e5) < 1.0 and abs(tab[-1, 4] - 1e5) < 1.0
+    # the same at the right stop with port commands
+    d = {"leakage": {"gap": 0}, "load": {"force": "-300 N"}, "simulation": {"duration": "1 s"},
+         "initial": {"position": "300 mm"},
+         "command": [{"t": 0, "port_1": "exhaust", "port_2": "supply"}]}
+    tab, res = states(d)
+    assert all(s.mode == RIGHT for s in res.segments)
+    assert abs(tab[-1, 3] - 1e5) < 1.0 and abs(tab[-1, 4] - 6e5) < 1.0
+
+
+# --------------------------------------------------------------------------- presets
+def preset(name):
+    return pr.load_scenario(os.path.join(HERE, "scenarios", "paper", name + ".toml"), strict=True)
+
+
+def test_fig3_physics():
+    sc = preset("fig3_end_to_end")
+    tab, res = pr.run(sc)
+    m = res.model
+    t, x, v, p1, p2, F = tab.T
+    modes = [s.mode for s in res.segments]
+    assert modes == [LEFT, FREE, RIGHT], modes
+    t_rel = res.segments[1].t0
+    t_hit = res.segments[2].t0
+    # released exactly when F_net reaches F_C
+    y_rel = res.segments[1].sol(t_rel)
+    assert abs(m.fnet(y_rel) - m.FC) < 1e-6
+    assert np.all(x[t < t_rel] == 0) and np.all(x[t >= t_hit] == m.L)
+    moving = (t > t_rel) & (t < t_hit)
+    assert np.all(np.diff(x[moving]) >= 0) and np.all(v[moving] >= 0)
+    assert np.all((x >= 0) & (x <= m.L))
+    assert 0 < t_rel < 0.02 and 0.05 < t_hit < 0.3
+    # final pressures near supply / exhaust (leakage keeps them a few hundred Pa off)
+    assert abs(p1[-1] - 6e5) < 1e3 and abs(p2[-1] - 1e5) < 1e3
+    assert np.allclose(F, (p1 - p2) * m.A, rtol=1e-12, atol=1e-9)
+
+
+def test_fig8_trigger_and_settling():
+    sc = preset("fig8_stop_mid")
+    tab, res = pr.run(sc)
+    fired = [(t, msg) for t, msg in res.events if "command #1" in msg]
+    assert len(fired) == 1
+    tf = fired[0][0]
+    y = None
+    for s in res.segments:
+        if s.t0 <= tf <= s.t1:
+            y = s.sol(tf)
+    assert abs(y[0] - 0.05) < 1e-9
+    t, x, v, p1, p2, F = tab.T
+    assert abs(p1[-1] - 6e5) < 10 and abs(p2[-1] - 6e5) < 10 and abs(v[-1]) < 1e-3
+    assert 0.05 < x[-1] < 0.3
+
+
+def test_lsoda_radau_agree():
+    sc = preset("fig5_start_0p1")
+    a, _ = pr.run(sc, method="LSODA", rtol=1e-10)
+    b, _ = pr.run(sc, method="Radau", rtol=1e-10)
+    for j in range(1, 6):
+        rng = np.ptp(a[:, j])
+        assert np.max(np.abs(a[:, j] - b[:, j])) < 1e-6 * rng, j
+
+
+# --------------------------------------------------------------------------- §6 / §7 machinery
+def test_t0_mode_rules_and_free_at_once():
+    # at left stop, F_net <= F_C -> left stop
+    _, r = states({"initial": {"p1": 1e5, "p2": 1e5}, "simulation": {"duration": "1 ms"}})
+    assert r.segments[0].mode == LEFT
+    # x = 0 with F_net > F_C -> free at t = 0, moves right
+    tab, r = states({"initial": {"p1": 3e5, "p2": 1e5}, "simulation": {"duration": "5 ms"}})
+    assert r.segments[0].mode == FREE and tab[-1, 1] > 0
+    # x = 0, moving left, F_net > F_C: impact at once, then free at once with v = 0
+    tab, r = states({"initial": {"p1": 3e5, "p2": 1e5, "velocity": -0.5}, "simulation": {"duration": "5 ms"}})
+    assert abs(tab[0, 2]) == 0 and tab[-1, 1] > 0
+    assert any("free at once" in msg for _, msg in r.events)
+    # x = L, v >= 0, F_net >= -F_C -> right stop
+    _, r = states({"initial": {"position": 0.3, "p1": 2e5, "p2": 1e5}, "simulation": {"duration": "1 ms"}})
+    assert r.segments[0].mode == RIGHT
+    # x = L moving right with F_net < -F_C -> free at once, moves left
+    tab, r = states({"initial": {"position": 0.3, "velocity": 0.2, "p1": 1e5, "p2": 3e5},
+                     "simulation": {"duration": "5 ms"}})
+    assert tab[0, 2] == 0 and tab[-1, 1] < 0.3
+
+
+def test_impact_inelastic_and_release_threshold():
+    sc = pr.load_scenario(os.path.join(HERE, "scenarios", "retract_full_from_right.toml"), strict=True)
+    tab, res = pr.run(sc)
+    m = res.model
+    assert [s.mode for s in res.segments] == [RIGHT, FREE, LEFT]
+    t_rel = res.segments[1].t0
+    assert abs(m.fnet(res.segments[1].sol(t_rel)) + m.FC) < 1e-6
+    t = tab[:, 0]
+    t_hit = res.segments[2].t0
+    assert np.all(tab[t >= t_hit, 1] == 0) and np.all(tab[t >= t_hit, 2] == 0)
+
+
+def test_trigger_true_at_t0_and_file_order():
+    d = {"initial": {"position": 0.1, "p1": 2e5, "p2": 2e5}, "simulation": {"duration": "2 ms"},
+         "command": [{"when_position_above": 0.05, "u": 1.0},
+                     {"t": 0, "port_2": "closed"},
+                     {"when_position_below": 0.2, "port_1": "exhaust"}]}
+    _, res = states(d)
+    fired = [(t, msg) for t, msg in res.events if "fired" in msg]
+    assert [t for t, _ in fired] == [0.0, 0.0, 0.0]
+    assert [msg.split()[1] for _, msg in fired] == ["#0", "#1", "#2"]
+    # final areas: s1 = 0, e1 = a_max (port_1 exhaust), s2 = e2 = 0 (port_2 closed)
+    assert "areas=('0', '1e-05', '0', '0')" in fired[-1][1]
+
+
+def test_each_command_fires_once():
+    sc = pr.load_scenario(os.path.join(HERE, "scenarios", "trigger_below_retract.toml"), strict=True)
+    _, res = pr.run(sc)
+    fired = [msg for _, msg in res.events if "fired" in msg]
+    assert len(fired) == 3 and len(set(fired)) == 3
+
+
+# --------------------------------------------------------------------------- parsing / CLI
+def test_units():
+    q = pr.parse_quantity
+    assert q("6 bar", "pressure", "k") == 6e5
+    assert abs(q("87 psi", "pressure", "k") - 87 * 6894.757293168361) < 1e-9
+    assert q("5 bar(g)", "pressure", "k", exhaust_pressure=1e5) == 6e5
+    assert q("25 mm", "length", "k") == 0.025
+    assert abs(q("10 µm", "length", "k") - 1e-5) < 1e-20
+    assert abs(q("5 cm^3", "volume", "k") - 5e-6) < 1e-20
+    assert abs(q("5 cm³", "volume", "k") - 5e-6) < 1e-20
+    assert abs(q("10 mm^2", "area", "k") - 1e-5) < 1e-20
+    assert q("1 mm/s", "velocity", "k") == 1e-3
+    assert q("10 N*s/m", "damping", "k") == 10 and q("10 N·s/m", "damping", "k") == 10
+    assert abs(q("20 degC", "temperature", "k") - 293.15) < 1e-12
+    assert abs(q("20 °C", "temperature", "k") - 293.15) < 1e-12
+    assert q("1 l", "volume", "k") == 1e-3
+    assert q("250 ms", "time", "k") == 0.25
+    for bad in ("6 mm", "x bar", "6 furlong"):
+        try:
+            q(bad, "pressure", "supply.pressure")
+        except pr.ScenarioError:
+            pass
+        else:
+            raise AssertionError(bad)
+
+
+def test_validation_errors():
+    for d in ({"load": {"mass": 0}}, {"initial": {"position": 0.5}},
+              {"command": [{"u": 1}]}, {"command": [{"t": 0, "when_position_above": 0.1, "u": 1}]},
+              {"command": [{"t": 0, "u": 1.5}]}, {"simulation": {"output_interval": 1.0}},
+              {"cylinder": {"bore": "25 bar"}}, {"cylinder": {"colour": 1}}):
+        try:
+            scen(d)
+        except pr.ScenarioError:
+            pass
+        else:
+            raise AssertionError(d)
+
+
+def test_cli_csv():
+    with tempfile.TemporaryDirectory() as td:
+        out = os.path.join(td, "o.csv")
+        subprocess.run([sys.executable, os.path.join(HERE, "pneusim_ref.py"),
+                        os.path.join(HERE, "scenarios", "paper", "fig4_start_0p2.toml"),
+                        "--out", out, "--rtol", "1e-8"], check=True)
+        with open(out) as f:
+            assert f.readline().strip() == "t,x,v,p1,p2,force"
+        data = np.loadtxt(out, delimiter=",", skiprows=1)
+        assert data.shape == (5001, 6)
+        assert np.allclose(data[:, 0], np.arange(5001) * 1e-4, rtol=0, atol=1e-15)
+        r = subprocess.run([sys.executable, os.path.join(HERE, "compare.py"), out, out])
+        assert r.returncode == 0
+
+
+if __name__ == "__main__":
+    names = [n for n in sorted(globals()) if n.startswith("test_")]
+    failed = 0
+    for n in names:
+        try:
+            globals()[n]()
+            print(f"ok    {n}")
+        except Exception as e:  # noqa: BLE001
+            failed += 1
+            print(f"FAIL  {n}: {type(e).__name__}: {e}")
+    print(f"{len(names) - failed}/{len(names)} passed")
+    sys.exit(1 if failed else 0)
