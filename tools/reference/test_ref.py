@@ -37,10 +37,17 @@ def events_text(res):
 
 # --------------------------------------------------------------------------- §2
 def test_constants():
+    # Values from the §2 formulas with gamma = 1.4, R = 287.05.  NB: MODEL.md §12 quotes
+    # C1 = 0.040418..., C2 = 0.156174..., which are the formulas evaluated with R = 287.0;
+    # with R = 287.05 they are 0.0404149 and 0.1561602 (b does not depend on R).
     m = model()
-    assert abs(m.C1 - 0.040418) < 5e-7, m.C1
-    assert abs(m.C2 - 0.156174) < 5e-7, m.C2
+    assert abs(m.C1 - 0.0404149) < 5e-8, m.C1
+    assert abs(m.C2 - 0.1561602) < 5e-8, m.C2
     assert abs(m.b - 0.528282) < 5e-7, m.b
+    m0 = model({"gas": {"gas_constant": 287.0}})
+    assert abs(m0.C1 - 0.040418) < 5e-7 and abs(m0.C2 - 0.156174) < 5e-7
+    # paper's rounded values 0.04042 / 0.1562 / 0.528
+    assert abs(m.C1 - 0.04042) < 1e-5 and abs(m.C2 - 0.1562) < 1e-4
 
 
 def test_cm_continuity():
@@ -66,10 +73,14 @@ def test_q_properties():
         assert abs(m.q(pu, pd, a) + m.q(pd, pu, a)) <= 1e-15 * abs(m.q(pu, pd, a)) + 1e-20
     # monotone in p_u - p_d at fixed p_d, and at fixed p_u
     pu = np.linspace(0.5e5, 8e5, 4001)
+    # (non-strictly: q is constant where the flow is choked)
     qs = np.array([m.q(x, 3e5, a) for x in pu])
-    assert np.all(np.diff(qs) > 0)
+    assert np.all(np.diff(qs) >= 0) and qs[-1] > 0 > qs[0]
     qs = np.array([m.q(3e5, x, a) for x in pu])
-    assert np.all(np.diff(qs) < 0)
+    assert np.all(np.diff(qs) <= 0)
+    # strictly monotone in the unchoked range
+    pu = np.linspace(2e5, 5e5, 2001)
+    assert np.all(np.diff([m.q(x, 3e5, a) for x in pu]) > 0)
     # choked value
     assert abs(m.q(6e5, 1e5, a) - 0.7 * a * 6e5 * m.C1 / math.sqrt(293.15)) < 1e-15
 
@@ -110,7 +121,7 @@ def test_closed_chambers_moving_isothermal():
 
 
 def test_mass_balance():
-    d = {"simulation": {"duration": "0.25 s", "output_interval": "2 us"},
+    d = {"simulation": {"duration": "0.25 s", "output_interval": "0.002 ms"},
          "initial": {"p1": "1 bar", "p2": "6 bar"}, "command": [{"t": 0, "u": 1.0}]}
     tab, res = states(d)
     m = res.model
@@ -131,7 +142,7 @@ def test_mass_balance():
 def test_small_oscillation_frequency():
     d = {"leakage": {"gap": 0}, "load": {"coulomb_friction": 0, "viscous_friction": 0},
          "initial": {"position": 0.15, "velocity": 1e-4, "p1": 3e5, "p2": 3e5},
-         "simulation": {"duration": "0.3 s", "output_interval": "10 us"}}
+         "simulation": {"duration": "1.1 s", "output_interval": "0.01 ms"}}
     tab, res = states(d)
     m = res.model
     V1 = m.V01 + m.A * 0.15
@@ -142,7 +153,7 @@ def test_small_oscillation_frequency():
     k = np.nonzero((v[:-1] > 0) & (v[1:] <= 0))[0]
     tc = t[k] - v[k] * (t[k + 1] - t[k]) / (v[k + 1] - v[k])
     period = (tc[-1] - tc[0]) / (len(tc) - 1)
-    assert len(tc) >= 5
+    assert len(tc) >= 5, len(tc)
     assert abs(2 * math.pi / period / omega - 1) < 1e-4, (2 * math.pi / period, omega)
 
 

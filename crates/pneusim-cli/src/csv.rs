@@ -51,7 +51,10 @@ mod tests {
         let p = dir.path().join("a.csv");
         write_trace(&p, &t).unwrap();
         let text = std::fs::read_to_string(&p).unwrap();
-        assert_eq!(text, "t,x,v,p1,p2,force\n0,0,0,100000,600000,-245.4\n0.0001,0.0000001,0.5,150000,550000,-196.35\n");
+        assert_eq!(
+            text,
+            "t,x,v,p1,p2,force\n0,0,0,100000,600000,-245.4\n0.0001,0.0000001,0.5,150000,550000,-196.35\n"
+        );
         assert!(!dir.path().join("a.csv.tmp").exists());
     }
 }

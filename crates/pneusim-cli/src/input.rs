@@ -59,7 +59,9 @@ impl fmt::Display for Failure {
                 for (path, p) in problems {
                     let file = path.display();
                     match p {
-                        InputProblem::Unreadable(e) => writeln!(f, "error: {file}: cannot read the file: {e}")?,
+                        InputProblem::Unreadable(e) => {
+                            writeln!(f, "error: {file}: cannot read the file: {e}")?
+                        }
                         InputProblem::Invalid(e) => {
                             for d in e.diagnostics() {
                                 match d.line {
@@ -74,7 +76,10 @@ impl fmt::Display for Failure {
             }
             Failure::Simulation { name, error } => {
                 writeln!(f, "error: scenario {name}: {error}")?;
-                writeln!(f, "hint: a tighter simulation.rtol or a larger dead volume may help; nothing was written")
+                writeln!(
+                    f,
+                    "hint: a tighter simulation.rtol or a larger dead volume may help; nothing was written"
+                )
             }
             Failure::Io { path, error } => writeln!(f, "error: cannot write {}: {error}", path.display()),
             Failure::Plot(e) => writeln!(f, "error: {e}"),
@@ -87,7 +92,8 @@ pub fn read_files(files: &[PathBuf]) -> Result<Vec<Input>, Failure> {
     let mut inputs = Vec::new();
     let mut problems = Vec::new();
     for path in files {
-        let stem = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "scenario".into());
+        let stem =
+            path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "scenario".into());
         match std::fs::read_to_string(path) {
             Err(e) => problems.push((path.clone(), InputProblem::Unreadable(e))),
             Ok(text) => match pneusim_scenario::parse_scenario(&text, &stem) {
@@ -117,13 +123,16 @@ pub fn run_all(inputs: &[Input]) -> Result<Vec<RunOutput>, Failure> {
     let mut out = Vec::with_capacity(n);
     for (i, inp) in inputs.iter().enumerate() {
         let start = std::time::Instant::now();
-        let r = run(&inp.scenario).map_err(|error| Failure::Simulation { name: inp.scenario.name.clone(), error })?;
+        let r = run(&inp.scenario)
+            .map_err(|error| Failure::Simulation { name: inp.scenario.name.clone(), error })?;
         eprintln!(
-            "[{}/{n}] {}: {} samples, {} steps, {:.1} ms",
+            "[{}/{n}] {}: {} samples, {} steps ({} rejected, {} rhs evaluations), {:.1} ms",
             i + 1,
             inp.scenario.name,
             r.trace.len(),
             r.statistics.steps,
+            r.statistics.rejected,
+            r.statistics.rhs_evaluations,
             start.elapsed().as_secs_f64() * 1e3
         );
         out.push(r);

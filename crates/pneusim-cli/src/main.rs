@@ -183,11 +183,12 @@ fn cmd_check(files: &[PathBuf]) -> Result<(), Failure> {
 fn cmd_bench(files: &[PathBuf], runs: usize, seconds: f64) -> Result<(), Failure> {
     let inputs = if files.is_empty() { input::presets()? } else { input::read_files(files)? };
     for inp in &inputs {
-        let r = bench::time_scenario(&inp.scenario, runs.max(1), seconds).map_err(|e| Failure::Simulation {
-            name: inp.scenario.name.clone(),
-            error: e,
-        })?;
-        println!("{:<24} {:>10.1} us/run   ({} runs, {} steps/run)", inp.scenario.name, r.median_us, r.runs, r.steps);
+        let r = bench::time_scenario(&inp.scenario, runs.max(1), seconds)
+            .map_err(|e| Failure::Simulation { name: inp.scenario.name.clone(), error: e })?;
+        println!(
+            "{:<24} {:>10.1} us/run   ({} runs, {} steps/run)",
+            inp.scenario.name, r.median_us, r.runs, r.steps
+        );
     }
     Ok(())
 }

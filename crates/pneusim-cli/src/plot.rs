@@ -106,18 +106,13 @@ pub fn paper_figure(trace: &Trace, title: &str, path: &Path) -> Result<(), PlotE
 
 /// Draws several traces overlaid in the layout of [`paper_figure`], one colour per trace;
 /// p1 and F_c solid, p2 and v dashed. `traces` holds (legend label, trace) pairs.
-pub fn comparison_figure(
-    traces: &[(&str, &Trace)],
-    title: &str,
-    path: &Path,
-) -> Result<(), PlotError> {
+#[allow(dead_code)] // for the thermodynamic-level comparison, not yet called by main.rs
+pub fn comparison_figure(traces: &[(&str, &Trace)], title: &str, path: &Path) -> Result<(), PlotError> {
     if traces.is_empty() {
         return Err(PlotError::NoTraces { path: path.to_path_buf() });
     }
-    let data = traces
-        .iter()
-        .map(|&(label, trace)| TraceCurves::new(label, trace))
-        .collect::<Result<Vec<_>, _>>()?;
+    let data =
+        traces.iter().map(|&(label, trace)| TraceCurves::new(label, trace)).collect::<Result<Vec<_>, _>>()?;
     render(&data, Palette::PerTrace, title, path)
 }
 
@@ -136,18 +131,13 @@ impl TraceCurves {
             return Err(PlotError::EmptyTrace { label: label.to_string() });
         }
         let column = |column: &'static str| {
-            trace
-                .column(column)
-                .ok_or(PlotError::MissingColumn { label: label.to_string(), column })
+            trace.column(column).ok_or(PlotError::MissingColumn { label: label.to_string(), column })
         };
         let t = column("t")?;
         let curve = |column_name: &'static str, scale: f64| -> Result<_, PlotError> {
             let runs = finite_runs(t, column(column_name)?, scale);
             if runs.is_empty() {
-                return Err(PlotError::NoFiniteData {
-                    label: label.to_string(),
-                    column: column_name,
-                });
+                return Err(PlotError::NoFiniteData { label: label.to_string(), column: column_name });
             }
             Ok(runs.into_iter().map(|run| decimate(&run, MAX_BUCKETS)).collect())
         };
@@ -247,17 +237,39 @@ fn looks(palette: Palette, i: usize, label: &str, names: [&str; 2]) -> [LineLook
         Palette::PerQuantity => {
             // Pressures: blue, red; force and velocity: green, purple.
             let base = if names[0].starts_with('p') { 0 } else { 2 };
-            [0, 1].map(|k| LineLook {
-                label: names[k].to_string(),
-                colour: COLOURS[base + k],
-                dashed: false,
-            })
+            [0, 1].map(|k| LineLook { label: names[k].to_string(), colour: COLOURS[base + k], dashed: false })
         }
         Palette::PerTrace => [0, 1].map(|k| LineLook {
             label: format!("{label}: {}", names[k]),
             colour: COLOURS[i % COLOURS.len()],
             dashed: k == 1,
         }),
+    }
+}
+
+/// Legend entries of a panel whose two quantities are called `names`: for one trace the two
+/// curves; for several, one colour swatch per trace, a gap (`None`), then the two line
+/// styles in grey.
+fn legend_entries(palette: Palette, data: &[TraceCurves], names: [&str; 2]) -> Vec<Option<LineLook>> {
+    match palette {
+        Palette::PerQuantity => looks(palette, 0, "", names).into_iter().map(Some).collect(),
+        Palette::PerTrace => {
+            let mut entries: Vec<_> = data
+                .iter()
+                .enumerate()
+                .map(|(i, d)| {
+                    let [first, _] = looks(palette, i, &d.label, names);
+                    Some(LineLook { label: d.label.clone(), ..first })
+                })
+                .collect();
+            entries.push(None);
+            entries.extend(
+                [0, 1].map(|k| {
+                    Some(LineLook { label: names[k].to_string(), colour: COLOURS[6], dashed: k == 1 })
+                }),
+            );
+            entries
+        }
     }
 }
 
@@ -268,15 +280,9 @@ const DASH: (u32, u32) = (8, 5);
 /// Width of the legend column right of each panel [px].
 const LEGEND_WIDTH: u32 = 190;
 
-fn render(
-    data: &[TraceCurves],
-    palette: Palette,
-    title: &str,
-    path: &Path,
-) -> Result<(), PlotError> {
+fn render(data: &[TraceCurves], palette: Palette, title: &str, path: &Path) -> Result<(), PlotError> {
     register_embedded_font()?;
-    let backend_error =
-        |message: String| PlotError::Backend { path: path.to_path_buf(), message };
+    let backend_error = |message: String| PlotError::Backend { path: path.to_path_buf(), message };
     match Format::from_path(path) {
         Some(Format::Png) => {
             let root = BitMapBackend::new(path, FIGURE_SIZE).into_drawing_area();
@@ -295,9 +301,8 @@ fn render(
 /// Registers the embedded font under [`FONT`] once per process.
 fn register_embedded_font() -> Result<(), PlotError> {
     static REGISTERED: OnceLock<bool> = OnceLock::new();
-    let ok = *REGISTERED.get_or_init(|| {
-        plotters::style::register_font(FONT, FontStyle::Normal, FONT_BYTES).is_ok()
-    });
+    let ok = *REGISTERED
+        .get_or_init(|| plotters::style::register_font(FONT, FontStyle::Normal, FONT_BYTES).is_ok());
     if ok { Ok(()) } else { Err(PlotError::Font) }
 }
 
@@ -305,9 +310,10 @@ type DrawResult<DB> = Result<(), DrawingAreaErrorKind<<DB as DrawingBackend>::Er
 
 /// Range of all y values of the given curves, padded by 5 % (a flat curve gets ±1 or ±5 %).
 fn value_range<'a>(curves: impl Iterator<Item = &'a Vec<Vec<(f64, f64)>>>) -> (f64, f64) {
-    let (lo, hi) = curves.flatten().flatten().fold((f64::INFINITY, f64::NEG_INFINITY), |r, p| {
-        (r.0.min(p.1), r.1.max(p.1))
-    });
+    let (lo, hi) = curves
+        .flatten()
+        .flatten()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |r, p| (r.0.min(p.1), r.1.max(p.1)));
     pad_range(lo, hi, 0.05)
 }
 
@@ -336,6 +342,10 @@ fn time_range(data: &[TraceCurves]) -> (f64, f64) {
     if hi > lo { (lo, hi) } else { pad_range(lo, hi, 0.0) }
 }
 
+/// Legend names of the curves of panel (a) and of panel (b).
+const P_NAMES: [&str; 2] = ["p1", "p2"];
+const FV_NAMES: [&str; 2] = ["Fc (left axis)", "v (right axis)"];
+
 fn draw<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     data: &[TraceCurves],
@@ -343,14 +353,16 @@ fn draw<DB: DrawingBackend>(
     title: &str,
 ) -> DrawResult<DB> {
     root.fill(&WHITE)?;
-    let body = root.titled(title, (FONT, 26))?;
+    let body = draw_title(root, title)?;
     let (top, bottom) = body.split_vertically(body.dim_in_pixel().1 / 2);
     let t_range = time_range(data);
+    let t_ticks = tick_formatter(t_range);
 
     // Panel (a): pressures.
     let (plot, legend) = top.split_horizontally(top.dim_in_pixel().0 - LEGEND_WIDTH);
     let p_range = value_range(data.iter().flat_map(|d| [&d.p1, &d.p2]));
-    let mut chart = panel_builder(&plot, "(a) chamber pressures")
+    let p_ticks = tick_formatter(p_range);
+    let mut chart = panel_builder(&plot, "(a) chamber pressures", false)
         .build_cartesian_2d(t_range.0..t_range.1, p_range.0..p_range.1)?;
     chart
         .configure_mesh()
@@ -358,35 +370,34 @@ fn draw<DB: DrawingBackend>(
         .y_desc("absolute pressure [bar]")
         .label_style((FONT, 15))
         .axis_desc_style((FONT, 17))
+        .x_label_formatter(&t_ticks)
+        .y_label_formatter(&p_ticks)
         .bold_line_style(BLACK.mix(0.12))
         .light_line_style(TRANSPARENT)
         .draw()?;
-    let mut entries = Vec::new();
     for (i, d) in data.iter().enumerate() {
-        let [l1, l2] = looks(palette, i, &d.label, ["p1", "p2"]);
+        let [l1, l2] = looks(palette, i, &d.label, P_NAMES);
         draw_curve(&mut chart, &d.p1, &l1)?;
         draw_curve(&mut chart, &d.p2, &l2)?;
-        entries.extend([l1, l2]);
     }
-    draw_legend(&legend, &entries)?;
+    draw_legend(&legend, &legend_entries(palette, data, P_NAMES))?;
 
     // Panel (b): force (left axis) and velocity (right axis).
     let (plot, legend) = bottom.split_horizontally(bottom.dim_in_pixel().0 - LEGEND_WIDTH);
     let f_range = value_range(data.iter().map(|d| &d.force));
     let v_range = value_range(data.iter().map(|d| &d.velocity));
-    let mut chart = panel_builder(&plot, "(b) cylinder force and piston velocity")
+    let (f_ticks, v_ticks) = (tick_formatter(f_range), tick_formatter(v_range));
+    let mut chart = panel_builder(&plot, "(b) cylinder force and piston velocity", true)
         .build_cartesian_2d(t_range.0..t_range.1, f_range.0..f_range.1)?
         .set_secondary_coord(t_range.0..t_range.1, v_range.0..v_range.1);
-    let (f_desc, v_desc) = match palette {
-        Palette::PerQuantity => (COLOURS[2], COLOURS[3]),
-        Palette::PerTrace => (BLACK, BLACK),
-    };
     chart
         .configure_mesh()
         .x_desc("time t [s]")
         .y_desc("cylinder force Fc [N]")
+        .x_label_formatter(&t_ticks)
         .label_style((FONT, 15))
-        .axis_desc_style((FONT, 17).into_font().color(&f_desc))
+        .axis_desc_style((FONT, 17))
+        .y_label_formatter(&f_ticks)
         .bold_line_style(BLACK.mix(0.12))
         .light_line_style(TRANSPARENT)
         .draw()?;
@@ -394,37 +405,127 @@ fn draw<DB: DrawingBackend>(
         .configure_secondary_axes()
         .y_desc("piston velocity v [m/s]")
         .label_style((FONT, 15))
-        .axis_desc_style((FONT, 17).into_font().color(&v_desc))
+        .axis_desc_style((FONT, 17))
+        .y_label_formatter(&v_ticks)
         .draw()?;
-    let mut entries = Vec::new();
     for (i, d) in data.iter().enumerate() {
-        let [lf, lv] = looks(palette, i, &d.label, ["Fc (left axis)", "v (right axis)"]);
+        let [lf, lv] = looks(palette, i, &d.label, FV_NAMES);
         draw_curve(&mut chart, &d.force, &lf)?;
         for run in &d.velocity {
             draw_secondary_run(&mut chart, run, &lv)?;
         }
-        entries.extend([lf, lv]);
     }
-    draw_legend(&legend, &entries)?;
+    draw_legend(&legend, &legend_entries(palette, data, FV_NAMES))?;
     Ok(())
 }
 
+/// Title font sizes tried, largest first [px].
+const TITLE_SIZES: [u32; 4] = [26, 23, 20, 18];
+
+/// Splits `title` at spaces into lines no wider than `width` according to `measure`, at most
+/// `max_lines`; words that do not fit the last line are dropped and the line ends in "…".
+/// Returns the lines and whether the whole title fits (false if it had to be shortened).
+fn wrap_title(
+    title: &str,
+    width: u32,
+    max_lines: usize,
+    measure: impl Fn(&str) -> u32,
+) -> (Vec<String>, bool) {
+    let mut lines: Vec<String> = Vec::new();
+    let mut current = String::new();
+    let mut complete = true;
+    for word in title.split_whitespace() {
+        let candidate = if current.is_empty() { word.to_string() } else { format!("{current} {word}") };
+        if measure(&candidate) <= width || current.is_empty() {
+            current = candidate;
+        } else if lines.len() + 1 < max_lines {
+            lines.push(std::mem::replace(&mut current, word.to_string()));
+        } else {
+            complete = false;
+            break;
+        }
+    }
+    if !complete || measure(&current) > width {
+        complete = false;
+        while !current.is_empty() && measure(&format!("{current} …")) > width {
+            current.pop();
+        }
+        current = format!("{} …", current.trim_end());
+    }
+    lines.push(current);
+    (lines, complete)
+}
+
+/// Draws the figure title centred at the top, on one or two lines at the largest size that
+/// fits the width, and returns the area below it.
+fn draw_title<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    title: &str,
+) -> Result<DrawingArea<DB, Shift>, DrawingAreaErrorKind<DB::ErrorType>> {
+    let width = root.dim_in_pixel().0.saturating_sub(40);
+    let mut chosen = None;
+    for (i, &size) in TITLE_SIZES.iter().enumerate() {
+        let style = TextStyle::from((FONT, size).into_font());
+        let measure = |s: &str| root.estimate_text_size(s, &style).map_or(u32::MAX, |(w, _)| w);
+        let lines = if measure(title) <= width {
+            (vec![title.to_string()], true)
+        } else {
+            wrap_title(title, width, 2, measure)
+        };
+        if lines.1 || i + 1 == TITLE_SIZES.len() {
+            chosen = Some((size, lines.0));
+            break;
+        }
+    }
+    let (size, lines) = chosen.unwrap_or((TITLE_SIZES[0], vec![title.to_string()]));
+    let line_height = size as i32 * 6 / 5;
+    let style = TextStyle::from((FONT, size).into_font()).pos(Pos::new(HPos::Center, VPos::Top));
+    let centre = root.dim_in_pixel().0 as i32 / 2;
+    for (k, line) in lines.iter().enumerate() {
+        root.draw(&Text::new(line.clone(), (centre, 6 + k as i32 * line_height), style.clone()))?;
+    }
+    let height = 12 + line_height * lines.len() as i32;
+    Ok(root.split_vertically(height).1)
+}
+
 /// A chart builder with the margins shared by both panels, so that their time axes align.
+/// With `right_axis` false the right label area is left as plain margin of the same width.
 fn panel_builder<'a, 'b, DB: DrawingBackend>(
     area: &'a DrawingArea<DB, Shift>,
     caption: &str,
+    right_axis: bool,
 ) -> ChartBuilder<'a, 'b, DB> {
+    const RIGHT_AXIS_WIDTH: u32 = 78;
     let mut builder = ChartBuilder::on(area);
     builder
         .caption(caption, (FONT, 19))
         .margin_top(6)
         .margin_left(10)
-        .margin_right(6)
         .margin_bottom(8)
         .x_label_area_size(48)
-        .y_label_area_size(78)
-        .right_y_label_area_size(78);
+        .y_label_area_size(78);
+    if right_axis {
+        builder.margin_right(6).right_y_label_area_size(RIGHT_AXIS_WIDTH);
+    } else {
+        builder.margin_right(6 + RIGHT_AXIS_WIDTH);
+    }
     builder
+}
+
+/// Tick label formatter with as many decimals as ticks over `range` need (about ten ticks).
+fn tick_formatter(range: (f64, f64)) -> impl Fn(&f64) -> String {
+    let step = (range.1 - range.0).abs() / 10.0;
+    let decimals =
+        if step > 0.0 && step.is_finite() { (-step.log10()).ceil().clamp(0.0, 6.0) as usize } else { 1 };
+    move |v: &f64| {
+        let text = format!("{v:.decimals$}");
+        // No "-0" or "-0.0" at zero.
+        if text.trim_start_matches('-').chars().all(|c| c == '0' || c == '.') {
+            text.trim_start_matches('-').to_string()
+        } else {
+            text
+        }
+    }
 }
 
 type Chart<'a, DB> = ChartContext<
@@ -467,36 +568,46 @@ fn draw_secondary_run<'a, DB: DrawingBackend + 'a>(
 ) -> DrawResult<DB> {
     let style = line_style(look);
     if look.dashed {
-        chart.draw_secondary_series(DashedLineSeries::new(
-            run.iter().copied(),
-            DASH.0,
-            DASH.1,
-            style,
-        ))?;
+        chart.draw_secondary_series(DashedLineSeries::new(run.iter().copied(), DASH.0, DASH.1, style))?;
     } else {
         chart.draw_secondary_series(LineSeries::new(run.iter().copied(), style))?;
     }
     Ok(())
 }
 
+/// Longest legend label that fits the legend column [characters].
+const MAX_LABEL_CHARS: usize = 17;
+
+/// `label`, shortened with "…" to at most [`MAX_LABEL_CHARS`] characters.
+fn fit_label(label: &str) -> String {
+    if label.chars().count() <= MAX_LABEL_CHARS {
+        label.to_string()
+    } else {
+        let mut short: String = label.chars().take(MAX_LABEL_CHARS - 1).collect();
+        short.push('…');
+        short
+    }
+}
+
 /// Draws a legend (line sample + label per entry) in its own column beside a panel, so that
 /// it never hides a curve.
 fn draw_legend<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
-    entries: &[LineLook],
+    entries: &[Option<LineLook>],
 ) -> DrawResult<DB> {
     let text = TextStyle::from((FONT, 15).into_font()).pos(Pos::new(HPos::Left, VPos::Center));
     let top = 44;
     for (i, look) in entries.iter().enumerate() {
+        let Some(look) = look else { continue };
         let y = top + 24 * i as i32;
         let sample = [(6, y), (40, y)];
         let style = line_style(look);
         if look.dashed {
-            area.draw(&DashedPathElement::new(sample.into_iter(), 7, 4, style))?;
+            area.draw(&DashedPathElement::new(sample, 7, 4, style))?;
         } else {
             area.draw(&PathElement::new(sample.to_vec(), style))?;
         }
-        area.draw(&Text::new(look.label.clone(), (48, y), text.clone()))?;
+        area.draw(&Text::new(fit_label(&look.label), (48, y), text.clone()))?;
     }
     Ok(())
 }
@@ -551,10 +662,11 @@ mod tests {
             c.values.iter_mut().for_each(|p| *p *= 0.9);
         }
         let path = dir.path().join("cmp.svg");
-        comparison_figure(&[("isothermal", &a), ("energy", &b)], "Levels", &path)
-            .expect("comparison");
+        comparison_figure(&[("isothermal", &a), ("energy", &b)], "Levels", &path).expect("comparison");
         let text = std::fs::read_to_string(&path).expect("read svg");
-        assert!(text.contains("isothermal: p1") && text.contains("energy: v (right axis)"));
+        for label in ["isothermal", "energy", "p1", "v (right axis)"] {
+            assert!(text.contains(label), "SVG legend lacks {label:?}");
+        }
     }
 
     #[test]
@@ -595,15 +707,9 @@ mod tests {
             paper_figure(&trace, "x", &dir.path().join("fig.jpg")),
             Err(PlotError::UnsupportedFormat { .. })
         ));
-        assert!(matches!(
-            comparison_figure(&[], "x", &path),
-            Err(PlotError::NoTraces { .. })
-        ));
+        assert!(matches!(comparison_figure(&[], "x", &path), Err(PlotError::NoTraces { .. })));
         let missing_dir = dir.path().join("no/such/dir/f.png");
-        assert!(matches!(
-            paper_figure(&trace, "x", &missing_dir),
-            Err(PlotError::Backend { .. })
-        ));
+        assert!(matches!(paper_figure(&trace, "x", &missing_dir), Err(PlotError::Backend { .. })));
     }
 
     #[test]
@@ -623,8 +729,7 @@ mod tests {
 
     #[test]
     fn decimation_keeps_extremes_and_ends() {
-        let points: Vec<(f64, f64)> =
-            (0..10_000).map(|k| (k as f64, ((k as f64) * 0.37).sin())).collect();
+        let points: Vec<(f64, f64)> = (0..10_000).map(|k| (k as f64, ((k as f64) * 0.37).sin())).collect();
         let mut points = points;
         points[4321].1 = 5.0;
         points[777].1 = -5.0;
@@ -637,36 +742,41 @@ mod tests {
     }
 
     #[test]
+    fn long_legend_labels_are_shortened() {
+        assert_eq!(fit_label("isothermal"), "isothermal");
+        let short = fit_label("a very long label of a trace");
+        assert_eq!(short.chars().count(), MAX_LABEL_CHARS);
+        assert!(short.ends_with('…'));
+    }
+
+    #[test]
+    fn tick_labels_have_enough_decimals() {
+        let f = tick_formatter((0.0, 500.0));
+        assert_eq!(f(&250.0), "250");
+        assert_eq!(f(&-0.0), "0");
+        let f = tick_formatter((1.0, 6.0));
+        assert_eq!(f(&2.5), "2.5");
+    }
+
+    #[test]
+    fn long_titles_wrap_onto_two_lines_then_shorten() {
+        let measure = |s: &str| 10 * s.chars().count() as u32;
+        let (lines, complete) = wrap_title("aaaa bbbb cccc", 140, 2, measure);
+        assert_eq!((lines, complete), (vec!["aaaa bbbb cccc".to_string()], true));
+        let (lines, complete) = wrap_title("aaaa bbbb cccc", 90, 2, measure);
+        assert_eq!((lines, complete), (vec!["aaaa bbbb".to_string(), "cccc".to_string()], true));
+        let (lines, complete) = wrap_title("aaaa bbbb cccc dddd eeee", 90, 2, measure);
+        assert!(!complete);
+        assert_eq!(lines.len(), 2);
+        assert!(lines[1].ends_with('…') && measure(&lines[1]) <= 90, "{lines:?}");
+    }
+
+    #[test]
     fn padded_range_is_never_empty() {
         assert_eq!(pad_range(0.0, 0.0, 0.05), (-1.0, 1.0));
         let (lo, hi) = pad_range(6.0, 6.0, 0.05);
         assert!(lo < 6.0 && hi > 6.0);
         let (lo, hi) = pad_range(1.0, 3.0, 0.05);
         assert!((lo - 0.9).abs() < 1e-12 && (hi - 3.1).abs() < 1e-12);
-    }
-}
-#[cfg(test)]
-mod look_tmp {
-    use super::*;
-    #[test]
-    fn look() {
-        let n = 5001;
-        let mut trace = Trace::with_columns(&Trace::BASE_COLUMNS, n);
-        let area = std::f64::consts::PI * 0.025 * 0.025 / 4.0;
-        for k in 0..n {
-            let t = k as f64 * 1e-4;
-            let decay = (-t / 0.05).exp();
-            let p1 = 1e5 + 5e5 * (1.0 - decay) + 2e4 * decay * (200.0 * t).sin();
-            let p2 = 6e5 - 5e5 * (1.0 - decay) - 2e4 * decay * (200.0 * t).sin();
-            let v = 1.2 * (1.0 - decay) * (-t/0.3).exp();
-            let x = (0.3f64).min(1.2 * t);
-            trace.push_row(&[t, x, v, p1, p2, (p1 - p2) * area]);
-        }
-        std::fs::create_dir_all("/tmp/pneusim_look").unwrap();
-        paper_figure(&trace, "Fig. 3: from end to end (synthetic)", Path::new("/tmp/pneusim_look/a.png")).unwrap();
-        paper_figure(&trace, "Fig. 3: from end to end (synthetic)", Path::new("/tmp/pneusim_look/a.svg")).unwrap();
-        let mut b = trace.clone();
-        for c in &mut b.columns[2..6] { c.values.iter_mut().for_each(|p| *p *= 0.8); }
-        comparison_figure(&[("isothermal", &trace), ("energy", &b), ("polytropic", &trace)], "Comparison", Path::new("/tmp/pneusim_look/c.png")).unwrap();
     }
 }

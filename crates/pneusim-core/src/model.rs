@@ -126,7 +126,10 @@ impl Actuator {
     #[inline]
     pub fn friction(&self, v: f64) -> f64 {
         let l = &self.params.load;
-        l.viscous_friction * v + l.coulomb_friction * (v / l.coulomb_smoothing_velocity).tanh()
+        let z = v / l.coulomb_smoothing_velocity;
+        // tanh(z) rounds to ±1 for |z| > 19.1; skip the call on the fast strokes.
+        let smooth = if z.abs() > 20.0 { z.signum() } else { z.tanh() };
+        l.viscous_friction * v + l.coulomb_friction * smooth
     }
 
     /// Laminar leakage across the piston, G = h³·π·D·(p1² − p2²)/(24·μ·R·T·l_s) [kg/s],
@@ -177,6 +180,64 @@ impl Actuator {
             p1: (self.rt * flows.chamber_1 - s.p1 * av) / v1,
             p2: (self.rt * flows.chamber_2 + s.p2 * av) / v2,
         }
+    }
+
+    /// Analytic Jacobian ∂f/∂y of [`Actuator::derivatives`], y = (x, v, p1, p2), with
+    /// f = derivatives(s) passed in. With ṁ_i(p1, p2) the chamber flows:
+    ///
+    /// ```text
+    /// ∂ẋ/∂v = 1                                   (free)
+    /// ∂v̇/∂v = −(c_v + F_C/v_s·sech²(v/v_s))/M,  ∂v̇/∂p1 = A/M,  ∂v̇/∂p2 = −A/M   (free)
+    /// ∂ṗ1/∂x = −ṗ1·A/V1,  ∂ṗ1/∂v = −p1·A/V1,  ∂ṗ1/∂p1 = (R·T·∂ṁ1/∂p1 − A·v)/V1,  ∂ṗ1/∂p2 = R·T·∂ṁ1/∂p2/V1
+    /// ∂ṗ2/∂x = +ṗ2·A/V2,  ∂ṗ2/∂v = +p2·A/V2,  ∂ṗ2/∂p1 = R·T·∂ṁ2/∂p1/V2,  ∂ṗ2/∂p2 = (R·T·∂ṁ2/∂p2 + A·v)/V2
+    /// ```
+    ///
+    /// At a stop v is 0 in the pressure equations, so the x and v columns vanish.
+    pub fn jacobian(&self, s: &State, o: &Openings, mode: Mode, f: &State) -> [[f64; 4]; 4] {
+        let a_max = self.params.valve.max_area;
+        let t = self.params.gas.temperature;
+        let (ps, pa) = (self.params.sources.supply_pressure, self.params.sources.exhaust_pressure);
+        let q = |pu, pd, s: f64| {
+            if s == 0.0 {
+                (0.0, 0.0, 0.0)
+            } else {
+                self.orifice.mass_flow_with_partials(pu, pd, s * a_max, t)
+            }
+        };
+        let (_, _, ds1) = q(ps, s.p1, o.supply_1);
+        let (_, de1, _) = q(s.p1, pa, o.exhaust_1);
+        let (_, _, ds2) = q(ps, s.p2, o.supply_2);
+        let (_, de2, _) = q(s.p2, pa, o.exhaust_2);
+        let (g1, g2) = (2.0 * self.leakage_coefficient * s.p1, -2.0 * self.leakage_coefficient * s.p2);
+        // ṁ1 = q_s1 − q_e1 − G,  ṁ2 = q_s2 − q_e2 + G
+        let dm1 = (ds1 - de1 - g1, -g2);
+        let dm2 = (g1, ds2 - de2 + g2);
+        let (v1, v2) = self.volumes(s.x);
+        let area = self.area;
+        let mut j = [[0.0; 4]; 4];
+        let v = match mode {
+            Mode::Free => {
+                let l = &self.params.load;
+                let z = s.v / l.coulomb_smoothing_velocity;
+                let sech2 = if z.abs() > 20.0 { 0.0 } else { 1.0 / z.cosh().powi(2) };
+                j[0][1] = 1.0;
+                j[1][1] = -(l.viscous_friction + l.coulomb_friction / l.coulomb_smoothing_velocity * sech2)
+                    / l.mass;
+                j[1][2] = area / l.mass;
+                j[1][3] = -area / l.mass;
+                j[2][0] = -f.p1 * area / v1;
+                j[2][1] = -s.p1 * area / v1;
+                j[3][0] = f.p2 * area / v2;
+                j[3][1] = s.p2 * area / v2;
+                s.v
+            }
+            Mode::AtLeftStop | Mode::AtRightStop => 0.0,
+        };
+        j[2][2] = (self.rt * dm1.0 - area * v) / v1;
+        j[2][3] = self.rt * dm1.1 / v1;
+        j[3][2] = self.rt * dm2.0 / v2;
+        j[3][3] = (self.rt * dm2.1 + area * v) / v2;
+        j
     }
 
     /// Mode at t = 0 (MODEL.md §6): x ≤ 0, v ≤ 0 and F_net ≤ F_C → at the left stop;

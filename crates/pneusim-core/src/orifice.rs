@@ -77,6 +77,57 @@ impl OrificeLaw {
     }
 }
 
+impl OrificeLaw {
+    /// Cm(r) and its derivative dCm/dr.
+    ///
+    /// ```text
+    /// dCm/dr = 0                                              (choked)
+    ///        = C2 · ((2/γ)·s²/r − ((γ+1)/γ)·s) / (2·√(s² − r·s)),  s = r^(1/γ)   (subsonic)
+    ///        = −Cm(r_lam)/(1 − r_lam)                          (laminar)
+    /// ```
+    #[inline]
+    pub fn flow_function_and_slope(&self, r: f64) -> (f64, f64) {
+        let k = &self.constants;
+        if r <= k.critical_ratio {
+            (k.choked, 0.0)
+        } else if r <= self.laminar_ratio {
+            let s = r.powf(k.inv_gamma);
+            let root = (s * s - r * s).max(1e-300).sqrt();
+            let g = k.inv_gamma;
+            let slope = k.subsonic * (2.0 * g * s * s / r - (1.0 + g) * s) / (2.0 * root);
+            (k.subsonic * root, slope)
+        } else {
+            (self.laminar_slope * (1.0 - r), -self.laminar_slope)
+        }
+    }
+
+    /// Signed mass flow (as [`OrificeLaw::mass_flow`]) and its partial derivatives
+    /// (q, ∂q/∂p_up, ∂q/∂p_down), for the analytic Jacobian. With r = p_low/p_high,
+    /// ∂(p_high·Cm(r))/∂p_high = Cm − r·Cm' and ∂(p_high·Cm(r))/∂p_low = Cm'.
+    #[inline]
+    pub fn mass_flow_with_partials(
+        &self,
+        p_up: f64,
+        p_down: f64,
+        area: f64,
+        temperature: f64,
+    ) -> (f64, f64, f64) {
+        if area == 0.0 {
+            return (0.0, 0.0, 0.0);
+        }
+        let c = self.discharge_coefficient * area / temperature.sqrt();
+        if p_up >= p_down {
+            let r = p_down / p_up;
+            let (cm, d) = self.flow_function_and_slope(r);
+            (c * p_up * cm, c * (cm - r * d), c * d)
+        } else {
+            let r = p_up / p_down;
+            let (cm, d) = self.flow_function_and_slope(r);
+            (-c * p_down * cm, -c * d, -c * (cm - r * d))
+        }
+    }
+}
+
 /// C2·√(r^(2/γ) − r^((γ+1)/γ)), evaluated with one `powf`: with s = r^(1/γ),
 /// r^(2/γ) = s² and r^((γ+1)/γ) = r·s.
 #[inline]
@@ -91,7 +142,8 @@ mod tests {
     use proptest::prelude::*;
 
     fn law() -> OrificeLaw {
-        let gas = Gas { gas_constant: 287.05, heat_capacity_ratio: 1.4, temperature: 293.15, viscosity: 1.81e-5 };
+        let gas =
+            Gas { gas_constant: 287.05, heat_capacity_ratio: 1.4, temperature: 293.15, viscosity: 1.81e-5 };
         OrificeLaw::new(&gas, 0.7, 0.999)
     }
 
@@ -133,6 +185,24 @@ mod tests {
         let l = law();
         assert_eq!(l.mass_flow(6e5, 1e5, 0.0, 293.15), 0.0);
         assert_eq!(l.mass_flow(3e5, 3e5, 10e-6, 293.15), 0.0);
+    }
+
+    #[test]
+    fn partials_match_finite_differences() {
+        let l = law();
+        let cases = [(6e5, 1e5), (6e5, 4e5), (3e5, 2.999e5), (2e5, 5e5), (1.0e5, 1.00005e5), (4e5, 3.5e5)];
+        for (pu, pd) in cases {
+            let (q, du, dd) = l.mass_flow_with_partials(pu, pd, 10e-6, 293.15);
+            assert_eq!(q, l.mass_flow(pu, pd, 10e-6, 293.15));
+            let h = 1e-3;
+            let fu =
+                (l.mass_flow(pu + h, pd, 10e-6, 293.15) - l.mass_flow(pu - h, pd, 10e-6, 293.15)) / (2.0 * h);
+            let fd =
+                (l.mass_flow(pu, pd + h, 10e-6, 293.15) - l.mass_flow(pu, pd - h, 10e-6, 293.15)) / (2.0 * h);
+            let scale = du.abs().max(dd.abs()).max(1e-12);
+            assert!((du - fu).abs() < 1e-5 * scale, "∂q/∂pu at ({pu}, {pd}): {du:e} vs FD {fu:e}");
+            assert!((dd - fd).abs() < 1e-5 * scale, "∂q/∂pd at ({pu}, {pd}): {dd:e} vs FD {fd:e}");
+        }
     }
 
     proptest! {

@@ -290,17 +290,21 @@ impl Scenario {
                 errors.push(InvalidParameter {
                     key: format!("command[{n}].{tkey}"),
                     value: tv.to_string(),
-                    allowed: if tkey == "t" { "a finite time ≥ 0 s".into() } else { "a finite position in m".into() },
+                    allowed: if tkey == "t" {
+                        "a finite time ≥ 0 s".into()
+                    } else {
+                        "a finite position in m".into()
+                    },
                 });
             }
-            if let crate::valve::ValveCommand::Spool(u) = c.action {
-                if !(u.is_finite() && (-1.0..=1.0).contains(&u)) {
-                    errors.push(InvalidParameter {
-                        key: format!("command[{n}].u"),
-                        value: u.to_string(),
-                        allowed: "a spool command in [-1, 1]".into(),
-                    });
-                }
+            if let crate::valve::ValveCommand::Spool(u) = c.action
+                && !c.action.is_valid()
+            {
+                errors.push(InvalidParameter {
+                    key: format!("command[{n}].u"),
+                    value: u.to_string(),
+                    allowed: crate::valve::ValveCommand::SPOOL_ALLOWED.into(),
+                });
             }
         }
         if errors.is_empty() { Ok(()) } else { Err(errors) }

@@ -2,9 +2,10 @@
 //! the output on the grid t_k = k·Δ (MODEL.md §8).
 
 use crate::error::Error;
+use crate::model::State;
 use crate::params::{Command, Scenario, Trigger};
 use crate::simulation::{OutputGrid, PositionWatch, Simulation, Statistics, Stop};
-use crate::trace::Trace;
+use crate::trace::{Column, Trace};
 
 /// Result of a run.
 #[derive(Debug, Clone, PartialEq)]
@@ -25,7 +26,9 @@ pub fn run(scenario: &Scenario) -> Result<RunOutput, Error> {
     let mut grid = OutputGrid::new(sim_settings.duration, sim_settings.output_interval);
     let t_final = grid.end();
     let area = sim.actuator().area;
-    let mut trace = Trace::with_columns(&Trace::BASE_COLUMNS, grid.last + 1);
+    // Samples are collected as states and turned into columns once at the end: one push per
+    // sample keeps the output cheap next to the integration.
+    let mut samples: Vec<State> = Vec::with_capacity(grid.last + 1);
     let commands = &scenario.commands;
     let mut fired_at: Vec<Option<f64>> = vec![None; commands.len()];
 
@@ -52,9 +55,7 @@ pub fn run(scenario: &Scenario) -> Result<RunOutput, Error> {
                 }
             }
         }
-        let stop = sim.integrate(t_next, &watches, &mut grid, |t, s| {
-            trace.push_row(&[t, s.x, s.v, s.p1, s.p2, (s.p1 - s.p2) * area]);
-        })?;
+        let stop = sim.integrate(t_next, &watches, &mut grid, |_, s| samples.push(*s))?;
         let watch = match stop {
             Stop::Watch { index } => Some(watched[index]),
             Stop::Reached => None,
@@ -64,8 +65,27 @@ pub fn run(scenario: &Scenario) -> Result<RunOutput, Error> {
             break;
         }
     }
-    debug_assert_eq!(trace.len(), grid.last + 1);
+    debug_assert_eq!(samples.len(), grid.last + 1);
+    let trace = base_trace(&samples, &grid, area);
     Ok(RunOutput { trace, statistics: sim.statistics(), fired_at })
+}
+
+/// The columns t, x, v, p1, p2, force of `samples` taken at the instants of `grid`.
+fn base_trace(samples: &[State], grid: &OutputGrid, area: f64) -> Trace {
+    let column = |i: usize, values: Vec<f64>| {
+        let (name, unit) = Trace::BASE_COLUMNS[i];
+        Column { name, unit, values }
+    };
+    Trace {
+        columns: vec![
+            column(0, (0..samples.len()).map(|k| grid.time(k)).collect()),
+            column(1, samples.iter().map(|s| s.x).collect()),
+            column(2, samples.iter().map(|s| s.v).collect()),
+            column(3, samples.iter().map(|s| s.p1).collect()),
+            column(4, samples.iter().map(|s| s.p2).collect()),
+            column(5, samples.iter().map(|s| (s.p1 - s.p2) * area).collect()),
+        ],
+    }
 }
 
 /// Applies, in file order, every command not yet fired whose trigger holds now; `watch` is a

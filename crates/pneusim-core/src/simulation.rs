@@ -38,6 +38,11 @@ impl OdeSystem<4> for Phase<'_> {
     fn rhs(&self, _t: f64, y: &[f64; 4]) -> [f64; 4] {
         self.actuator.derivatives(&State::from_array(y), &self.openings, self.mode).to_array()
     }
+
+    #[inline]
+    fn jacobian(&self, _t: f64, y: &[f64; 4], f: &[f64; 4]) -> [[f64; 4]; 4] {
+        self.actuator.jacobian(&State::from_array(y), &self.openings, self.mode, &State::from_array(f))
+    }
 }
 
 /// A position trigger watched while integrating: fires the first time x ≥ `threshold`
@@ -107,7 +112,11 @@ pub struct Simulation {
 impl Simulation {
     /// A simulation at t = 0 in `initial`, valve closed, with the solver settings of
     /// `settings` (duration and output interval are not used here).
-    pub fn new(params: &ActuatorParams, initial: &Initial, settings: &SimulationSettings) -> Result<Self, Error> {
+    pub fn new(
+        params: &ActuatorParams,
+        initial: &Initial,
+        settings: &SimulationSettings,
+    ) -> Result<Self, Error> {
         let actuator = Actuator::new(params);
         let state = State { x: initial.position, v: initial.velocity, p1: initial.p1, p2: initial.p2 };
         let scales = actuator.state_scales();
@@ -116,13 +125,7 @@ impl Simulation {
         check_state(&state, 0.0)?;
         let (state, mode) = actuator.initial_state(&state);
         let solver = Rodas4::new(0.0, state.to_array(), tol, opts);
-        Ok(Simulation {
-            actuator,
-            solver,
-            openings: Openings::CLOSED,
-            mode,
-            mode_changes: 0,
-        })
+        Ok(Simulation { actuator, solver, openings: Openings::CLOSED, mode, mode_changes: 0 })
     }
 
     /// Current time [s].
@@ -162,14 +165,14 @@ impl Simulation {
 
     /// Applies a valve command now.
     pub fn command(&mut self, command: &ValveCommand) -> Result<(), Error> {
-        if let ValveCommand::Spool(u) = *command {
-            if !(u.is_finite() && (-1.0..=1.0).contains(&u)) {
-                return Err(Error::InvalidParameters(vec![crate::error::InvalidParameter {
-                    key: "u".into(),
-                    value: u.to_string(),
-                    allowed: "a spool command in [-1, 1]".into(),
-                }]));
-            }
+        if let ValveCommand::Spool(u) = *command
+            && !command.is_valid()
+        {
+            return Err(Error::InvalidParameters(vec![crate::error::InvalidParameter {
+                key: "u".into(),
+                value: u.to_string(),
+                allowed: ValveCommand::SPOOL_ALLOWED.into(),
+            }]));
         }
         let next = self.openings.after(command);
         if next != self.openings {
@@ -182,7 +185,8 @@ impl Simulation {
 
     /// Integrates to time `t` with the current valve command.
     pub fn advance_to(&mut self, t: f64) -> Result<(), Error> {
-        self.integrate(t, &[], &mut OutputGrid::NONE, |_, _| {}).map(|_| ())
+        let mut none = OutputGrid::NONE;
+        self.integrate(t, &[], &mut none, |_, _| {}).map(|_| ())
     }
 
     /// Applies spool command `u` and integrates to time `t`.
@@ -197,7 +201,7 @@ impl Simulation {
         Statistics {
             steps: s.accepted,
             rejected: s.rejected,
-            rhs_evaluations: s.rhs_evaluations,
+            rhs_evaluations: s.rhs_evals,
             mode_changes: self.mode_changes,
         }
     }
@@ -215,7 +219,7 @@ impl Simulation {
         mut sample: F,
     ) -> Result<Stop, Error> {
         let t_now = self.time();
-        if !(t_end >= t_now) {
+        if t_end.is_nan() || t_end < t_now {
             return Err(Error::TimeNotIncreasing { now: t_now, target: t_end });
         }
         let stroke = self.actuator.params.cylinder.stroke;
@@ -232,7 +236,8 @@ impl Simulation {
             let mut first: Option<(f64, Event)> = None;
             let mut consider = |g0: f64, g1: f64, ev: Event, g: &dyn Fn(&[f64; 4]) -> f64| {
                 if g0 < 0.0 && g1 >= 0.0 {
-                    let te = locate_root(|t| g(&self.solver.interpolate(t)), t0, g0, t1, g1, EVENT_TIME_TOLERANCE);
+                    let te =
+                        locate_root(|t| g(&self.solver.interpolate(t)), t0, g0, t1, g1, EVENT_TIME_TOLERANCE);
                     if first.is_none_or(|(tf, _)| te < tf) {
                         first = Some((te, ev));
                     }
@@ -280,10 +285,10 @@ impl Simulation {
             }
 
             let Some((te, event)) = first else {
-                grid.sample(&self.solver, t1, &mut sample);
+                grid.sample(&self.solver, self.mode, stroke, t1, &mut sample);
                 continue;
             };
-            grid.sample(&self.solver, te, &mut sample);
+            grid.sample(&self.solver, self.mode, stroke, te, &mut sample);
             let ye = State::from_array(&self.solver.interpolate(te));
             match event {
                 Event::Watch(index) => {
@@ -332,7 +337,10 @@ fn check_state(s: &State, t: f64) -> Result<(), Error> {
         return Err(Error::NonPhysicalState { t, what: format!("non-finite state {s:?}") });
     }
     if s.p1 <= 0.0 || s.p2 <= 0.0 {
-        return Err(Error::NonPhysicalState { t, what: format!("non-positive pressure p1 = {} Pa, p2 = {} Pa", s.p1, s.p2) });
+        return Err(Error::NonPhysicalState {
+            t,
+            what: format!("non-positive pressure p1 = {} Pa, p2 = {} Pa", s.p1, s.p2),
+        });
     }
     Ok(())
 }
@@ -342,7 +350,9 @@ fn solver_error(e: pneusim_ode::OdeError, t: f64) -> Error {
     match e {
         E::StepSizeTooSmall { t, h } => Error::StepSizeTooSmall { t, step: h },
         E::TooManySteps { t, max } => Error::TooManySteps { t, max_steps: max },
-        E::NonFinite { t } => Error::NonPhysicalState { t, what: "the equations gave a non-finite value".into() },
+        E::NonFinite { t } => {
+            Error::NonPhysicalState { t, what: "the equations gave a non-finite value".into() }
+        }
         #[allow(unreachable_patterns)]
         other => Error::NonPhysicalState { t, what: other.to_string() },
     }
@@ -380,15 +390,24 @@ impl OutputGrid {
     }
 
     /// Calls `sample` for every unsampled instant up to and including `t1`, from the dense
-    /// output of the solver's last step.
+    /// output of the solver's last step. At a stop, x and v are the stop's exact values (the
+    /// interpolant of a constant is constant only to rounding).
     #[inline]
-    fn sample<F: FnMut(f64, &State)>(&mut self, solver: &Rodas4<4>, t1: f64, sample: &mut F) {
+    fn sample<F: FnMut(f64, &State)>(
+        &mut self,
+        solver: &Rodas4<4>,
+        mode: Mode,
+        stroke: f64,
+        t1: f64,
+        sample: &mut F,
+    ) {
         while self.next <= self.last {
             let t = self.time(self.next);
             if t > t1 {
                 break;
             }
-            sample(t, &State::from_array(&solver.interpolate(t)));
+            let s = pin_to_stop(State::from_array(&solver.interpolate(t)), mode, stroke);
+            sample(t, &s);
             self.next += 1;
         }
     }

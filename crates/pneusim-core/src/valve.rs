@@ -47,6 +47,19 @@ pub enum ValveCommand {
     Ports { port_1: Option<PortConnection>, port_2: Option<PortConnection> },
 }
 
+impl ValveCommand {
+    /// Allowed spool commands, as named in errors.
+    pub const SPOOL_ALLOWED: &'static str = "a spool command in [-1, 1]";
+
+    /// Whether the command is allowed: a spool command must be finite and in [−1, 1].
+    pub fn is_valid(&self) -> bool {
+        match *self {
+            ValveCommand::Spool(u) => u.is_finite() && (-1.0..=1.0).contains(&u),
+            ValveCommand::Ports { .. } => true,
+        }
+    }
+}
+
 /// Opening fractions s ∈ [0, 1] of the four flow paths; the area of a path is s·a_max.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Openings {

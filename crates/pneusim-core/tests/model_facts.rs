@@ -2,7 +2,7 @@
 //! simulations: conservation laws, analytic solutions and limits.
 
 use pneusim_core::model::{Actuator, Mode, State};
-use pneusim_core::params::{Command, Scenario, Trigger};
+use pneusim_core::params::{Command, Initial, Scenario, Trigger};
 use pneusim_core::run::run;
 use pneusim_core::simulation::Simulation;
 use pneusim_core::valve::{PortConnection, ValveCommand};
@@ -21,7 +21,10 @@ fn sim(s: &Scenario) -> Simulation {
 
 fn assert_close(what: &str, measured: f64, expected: f64, rel: f64) {
     let err = (measured - expected).abs() / expected.abs().max(1e-300);
-    assert!(err <= rel, "{what}: measured {measured:e}, expected {expected:e}, relative error {err:e} > {rel:e}");
+    assert!(
+        err <= rel,
+        "{what}: measured {measured:e}, expected {expected:e}, relative error {err:e} > {rel:e}"
+    );
 }
 
 #[test]
@@ -43,9 +46,11 @@ fn closed_valve_no_leakage_no_motion_keeps_pressures() {
 #[test]
 fn leakage_with_piston_held_conserves_total_mass_and_equalises() {
     // Piston at the left stop, held there by p2 > p1.
-    let s = tight(Scenario { initial: pneusim_core::params::Initial { position: 0.0, velocity: 0.0, p1: 2.0 * BAR, p2: 5.0 * BAR }, ..Scenario::default() });
+    let s = tight(Scenario {
+        initial: Initial { position: 0.0, velocity: 0.0, p1: 2.0 * BAR, p2: 5.0 * BAR },
+        ..Scenario::default()
+    });
     let mut s = s;
-    s.params.leakage.gap = 30e-6; // faster leakage so the pressures meet within the run
     let mut sim = sim(&s);
     assert_eq!(sim.mode(), Mode::AtLeftStop);
     let a = Actuator::new(&s.params);
@@ -53,7 +58,7 @@ fn leakage_with_piston_held_conserves_total_mass_and_equalises() {
     let m0 = m1 + m2;
     let mut last_gap = 3.0 * BAR;
     for k in 1..=20 {
-        sim.advance_to(k as f64 * 0.5).unwrap();
+        sim.advance_to(k as f64 * 0.1).unwrap();
         let st = sim.state();
         assert_eq!(sim.mode(), Mode::AtLeftStop, "piston released at t = {}", sim.time());
         let (m1, m2) = a.masses(&st);
@@ -71,7 +76,7 @@ fn closed_chambers_isothermal_keep_p_times_v() {
     s.params.leakage.gap = 0.0;
     s.params.load.coulomb_friction = 0.0;
     s.params.load.viscous_friction = 0.0;
-    s.initial = pneusim_core::params::Initial { position: 0.15, velocity: 0.8, p1: 3.0 * BAR, p2: 3.0 * BAR };
+    s.initial = Initial { position: 0.15, velocity: 0.8, p1: 3.0 * BAR, p2: 3.0 * BAR };
     let a = Actuator::new(&s.params);
     let mut sim = sim(&s);
     let (v1, v2) = a.volumes(0.15);
@@ -129,7 +134,7 @@ fn small_oscillation_frequency_matches_analytic() {
     // Equilibrium with a load force balancing the pressure difference.
     let area = s.params.cylinder.area();
     s.params.load.force = (p1 - p2) * area;
-    s.initial = pneusim_core::params::Initial { position: xe, velocity: 1e-3, p1, p2 };
+    s.initial = Initial { position: xe, velocity: 1e-3, p1, p2 };
     let a = Actuator::new(&s.params);
     let (v1, v2) = a.volumes(xe);
     let omega = (area * area * (p1 / v1 + p2 / v2) / s.params.load.mass).sqrt();
@@ -157,7 +162,8 @@ fn small_oscillation_frequency_matches_analytic() {
 
 #[test]
 fn held_at_stop_chambers_reach_supply_and_exhaust() {
-    let s = tight(Scenario::default());
+    let mut s = tight(Scenario::default());
+    s.params.leakage.gap = 0.0; // with leakage, the equilibrium sits slightly off pa and ps
     let mut sim = sim(&s);
     // u = −1: chamber 1 to exhaust, chamber 2 to supply: the piston stays at the left stop.
     sim.advance_with(0.5, -1.0).unwrap();
@@ -215,8 +221,10 @@ fn impact_at_right_stop_is_inelastic_and_holds() {
 #[test]
 fn entering_a_stop_pushed_away_leaves_the_piston_free() {
     // Start at x = L moving right, but with p2 ≫ p1: free at once with v = 0.
-    let mut s = Scenario::default();
-    s.initial = pneusim_core::params::Initial { position: 0.3, velocity: 0.5, p1: 1.0 * BAR, p2: 6.0 * BAR };
+    let s = Scenario {
+        initial: Initial { position: 0.3, velocity: 0.5, p1: 1.0 * BAR, p2: 6.0 * BAR },
+        ..Scenario::default()
+    };
     let sim = sim(&s);
     assert_eq!(sim.mode(), Mode::Free);
     assert_eq!(sim.state().v, 0.0);
@@ -232,7 +240,10 @@ fn position_trigger_fires_at_the_crossing() {
         Command { trigger: Trigger::Time(0.0), action: ValveCommand::Spool(1.0) },
         Command {
             trigger: Trigger::PositionAbove(0.05),
-            action: ValveCommand::Ports { port_1: Some(PortConnection::Supply), port_2: Some(PortConnection::Supply) },
+            action: ValveCommand::Ports {
+                port_1: Some(PortConnection::Supply),
+                port_2: Some(PortConnection::Supply),
+            },
         },
     ];
     let out = run(&s).unwrap();
@@ -263,16 +274,16 @@ fn mid_run_time_command_changes_the_valve_at_that_time() {
     s.initial.p1 = 2.0 * BAR;
     s.initial.p2 = 3.0 * BAR;
     s.commands = vec![
-        Command { trigger: Trigger::Time(0.0), action: ValveCommand::Spool(-1.0) },
+        Command { trigger: Trigger::Time(0.0), action: ValveCommand::Spool(-0.1) },
         Command { trigger: Trigger::Time(0.1), action: ValveCommand::Spool(0.0) },
     ];
     let out = run(&s).unwrap();
     assert_eq!(out.fired_at[1], Some(0.1));
     let t = out.trace.column("t").unwrap();
-    let p1 = out.trace.column("p1").unwrap();
+    let p2 = out.trace.column("p2").unwrap();
     let k = t.iter().position(|&ti| ti >= 0.1).unwrap();
-    assert!(p1[k / 2] != p1[k], "p1 should evolve before the command");
+    assert!(p2[k] - p2[k / 2] > 0.1 * BAR, "p2 should rise before the command: {} → {}", p2[k / 2], p2[k]);
     for i in k..t.len() {
-        assert_eq!(p1[i], p1[k], "p1 changed after the valve closed (sample {i})");
+        assert_close(&format!("p2 after the valve closed (sample {i})"), p2[i], p2[k], 1e-12);
     }
 }

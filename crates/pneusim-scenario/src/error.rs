@@ -10,7 +10,7 @@ use crate::units::ValueError;
 pub enum ScenarioError {
     /// The text is not valid TOML (only the first syntax error is reported).
     #[error("{0}")]
-    Syntax(Diagnostic),
+    Syntax(Box<Diagnostic>),
     /// The text is TOML, but one or more keys or values are not allowed.
     #[error("{}", join_lines(.0))]
     Invalid(Vec<Diagnostic>),
@@ -25,7 +25,7 @@ impl ScenarioError {
     /// end can print each with the file name: `{file}:{line}: {problem}`.
     pub fn diagnostics(&self) -> &[Diagnostic] {
         match self {
-            ScenarioError::Syntax(d) => std::slice::from_ref(d),
+            ScenarioError::Syntax(d) => std::slice::from_ref(&**d),
             ScenarioError::Invalid(v) => v,
         }
     }
@@ -68,7 +68,7 @@ pub enum Problem {
         message: String,
     },
     /// A top-level table or key that scenario files do not have.
-    #[error("unknown section `{section}`{}; allowed: {allowed}", did_you_mean(.suggestion))]
+    #[error("unknown section or top-level key `{section}`{}; allowed: {allowed}", did_you_mean(.suggestion))]
     UnknownSection {
         /// Name as written.
         section: String,
@@ -78,7 +78,7 @@ pub enum Problem {
         allowed: String,
     },
     /// A key that its section does not have.
-    #[error("unknown key `{key}`{}; allowed in this section: {allowed}", did_you_mean(.suggestion))]
+    #[error("unknown key `{key}`{}; allowed here: {allowed}", did_you_mean(.suggestion))]
     UnknownKey {
         /// Dotted key as written.
         key: String,

@@ -3,7 +3,7 @@
 //! The file format is MODEL.md §11. Every scalar key, its quantity, default and range come from
 //! the core's parameter table ([`pneusim_core::parameters::PARAMETERS`]); this crate adds unit
 //! strings ([`units`]), the `[[command]]` array, strict checking with line numbers and
-//! suggestions ([`ScenarioError`]), the paper's presets ([`presets`]), the resolved-parameter
+//! suggestions ([`ScenarioError`]), the paper's presets ([`presets()`]), the resolved-parameter
 //! report of `pneusim check` ([`format_resolved`]) and the README's key reference
 //! ([`scenario_reference_markdown`]).
 //!

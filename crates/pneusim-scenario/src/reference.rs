@@ -12,8 +12,11 @@ fn unit_cell(q: Quantity) -> &'static str {
     q.si_unit()
 }
 
-fn spellings_cell(q: Quantity) -> String {
-    let list = all_spellings(q);
+fn spellings_cell(q: Quantity, absolute_only: bool) -> String {
+    let mut list = all_spellings(q);
+    if absolute_only {
+        list.retain(|u| !u.ends_with("(g)") && !u.ends_with('g'));
+    }
     if q == Quantity::Dimensionless { format!("plain number, {}", tick_list(list)) } else { tick_list(list) }
 }
 
@@ -42,7 +45,7 @@ Every key is optional; a file states only what differs from the defaults.\n\n";
             unit,
             pretty(p.default, p.quantity),
             p.range.describe(unit),
-            spellings_cell(p.quantity),
+            spellings_cell(p.quantity, p.section == "exhaust"),
             p.description
         );
         if p.section == "simulation" && p.key == "atol" {
@@ -61,14 +64,43 @@ in file order when simultaneous; before the first one the valve is closed.\n\n";
     let ports = quoted(PortConnection::ALL.iter().map(|(_, n)| *n));
     let rows: [(&str, Quantity, String, &str); 6] = [
         ("t", Quantity::Time, "a finite time ≥ 0 s".into(), "Trigger: fire at time t"),
-        ("when_position_above", Quantity::Length, "a finite position".into(), "Trigger: fire the first time x ≥ this"),
-        ("when_position_below", Quantity::Length, "a finite position".into(), "Trigger: fire the first time x ≤ this"),
-        ("u", Quantity::Dimensionless, "a number in [-1, 1]".into(), "Spool command: 0 closed centre, +1 chamber 1 to supply and 2 to exhaust, −1 the reverse"),
-        ("port_1", Quantity::Dimensionless, format!("one of {ports}"), "Connect chamber 1 to supply, exhaust or nothing"),
-        ("port_2", Quantity::Dimensionless, format!("one of {ports}"), "Connect chamber 2 to supply, exhaust or nothing"),
+        (
+            "when_position_above",
+            Quantity::Length,
+            "a finite position".into(),
+            "Trigger: fire the first time x ≥ this",
+        ),
+        (
+            "when_position_below",
+            Quantity::Length,
+            "a finite position".into(),
+            "Trigger: fire the first time x ≤ this",
+        ),
+        (
+            "u",
+            Quantity::Dimensionless,
+            "a number in [-1, 1]".into(),
+            "Spool command: 0 closed centre, +1 chamber 1 to supply and 2 to exhaust, −1 the reverse",
+        ),
+        (
+            "port_1",
+            Quantity::Dimensionless,
+            format!("one of {ports}"),
+            "Connect chamber 1 to supply, exhaust or nothing",
+        ),
+        (
+            "port_2",
+            Quantity::Dimensionless,
+            format!("one of {ports}"),
+            "Connect chamber 2 to supply, exhaust or nothing",
+        ),
     ];
     for (key, q, allowed, desc) in rows {
-        let (unit, spellings) = if key.starts_with("port") { ("–".to_string(), "–".to_string()) } else { (unit_cell(q).to_string(), spellings_cell(q)) };
+        let (unit, spellings) = if key.starts_with("port") {
+            ("–".to_string(), "–".to_string())
+        } else {
+            (unit_cell(q).to_string(), spellings_cell(q, false))
+        };
         out += &format!("| `command.{key}` | {unit} | {allowed} | {spellings} | {desc} |\n");
     }
     out
@@ -89,6 +121,8 @@ mod tests {
         }
         assert!(md.contains("| `cylinder.bore` | m | 25 mm |"), "{md}");
         assert!(md.contains("| `supply.pressure` | Pa | 6 bar |"), "{md}");
+        let exhaust = md.lines().find(|l| l.starts_with("| `exhaust.pressure`")).unwrap();
+        assert!(!exhaust.contains("(g)") && exhaust.contains("`kPa`"), "{exhaust}");
     }
 
     /// The README must carry the generated reference verbatim between its markers.
@@ -101,7 +135,8 @@ mod tests {
         let readme = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("cannot read {path}: {e}"));
         let (start, end) = ("<!-- scenario-reference:start -->", "<!-- scenario-reference:end -->");
         let from = readme.find(start).unwrap_or_else(|| panic!("{path} has no {start}")) + start.len();
-        let to = readme[from..].find(end).unwrap_or_else(|| panic!("{path} has no {end} after {start}")) + from;
+        let to =
+            readme[from..].find(end).unwrap_or_else(|| panic!("{path} has no {end} after {start}")) + from;
         let expected = scenario_reference_markdown();
         assert_eq!(
             readme[from..to].trim_matches('\n'),

@@ -105,7 +105,13 @@ pub fn format_resolved(s: &Scenario) -> String {
         .into_iter()
         .map(|p| {
             let mark = if p.is_changed() { "*" } else { " " };
-            [mark.into(), p.key, pretty(p.value, p.quantity), pretty(p.default, p.quantity), p.description.into()]
+            [
+                mark.into(),
+                p.key,
+                pretty(p.value, p.quantity),
+                pretty(p.default, p.quantity),
+                p.description.into(),
+            ]
         })
         .collect();
     let method = s.simulation.method;
@@ -122,7 +128,8 @@ pub fn format_resolved(s: &Scenario) -> String {
         .collect();
     let line = |r: &[String; 5]| {
         let cells: Vec<String> = (0..4).map(|c| pad(&r[c], widths[c])).collect();
-        format!("{} {}  {}  {}  {}", cells[0], cells[1], cells[2], cells[3], r[4]).trim_end().to_string() + "\n"
+        format!("{} {}  {}  {}  {}", cells[0], cells[1], cells[2], cells[3], r[4]).trim_end().to_string()
+            + "\n"
     };
     let mut out = format!("scenario: {}\n", s.name);
     if !s.description.is_empty() {

@@ -25,7 +25,8 @@ pub(crate) const TRIGGER_KEYS: [(&str, Quantity); 3] = [
     ("when_position_below", Quantity::Length),
 ];
 /// Keys of a command entry.
-pub(crate) const COMMAND_KEYS: [&str; 6] = ["t", "when_position_above", "when_position_below", "u", "port_1", "port_2"];
+pub(crate) const COMMAND_KEYS: [&str; 6] =
+    ["t", "when_position_above", "when_position_below", "u", "port_1", "port_2"];
 
 /// The sections of the parameter table, in table order.
 pub fn sections() -> Vec<&'static str> {
@@ -64,11 +65,11 @@ pub fn parse_scenario(text: &str, default_name: &str) -> Result<Scenario, Scenar
             }
             None => (None, None),
         };
-        ScenarioError::Syntax(Diagnostic {
+        ScenarioError::Syntax(Box::new(Diagnostic {
             line,
             column,
             problem: Problem::Syntax { message: e.message().trim().to_string() },
-        })
+        }))
     })?;
     let mut r = Reader {
         text,
@@ -138,17 +139,23 @@ impl Reader<'_> {
                     }
                 }
                 "command" => self.commands(v),
-                s if sections.contains(&s) => self.section(s, v),
-                _ => {
-                    let allowed: Vec<&str> = sections.iter().copied().chain(TOP_LEVEL_KEYS).collect();
-                    let suggestion = best_match(name, allowed.iter().copied(), 0.8)
-                        .map(str::to_string)
-                        .or_else(|| param_elsewhere(name, None));
-                    self.report(
-                        k.span().start,
-                        Problem::UnknownSection { section: name.to_string(), suggestion, allowed: tick_list(allowed) },
-                    );
-                }
+                s => match sections.iter().find(|&&sec| sec == s) {
+                    Some(&section) => self.section(section, v),
+                    None => {
+                        let allowed: Vec<&str> = sections.iter().copied().chain(TOP_LEVEL_KEYS).collect();
+                        let suggestion = best_match(name, allowed.iter().copied(), 0.8)
+                            .map(str::to_string)
+                            .or_else(|| param_elsewhere(name, None));
+                        self.report(
+                            k.span().start,
+                            Problem::UnknownSection {
+                                section: name.to_string(),
+                                suggestion,
+                                allowed: tick_list(allowed),
+                            },
+                        );
+                    }
+                },
             }
         }
     }
@@ -221,14 +228,18 @@ impl Reader<'_> {
                 continue;
             }
             let Some(spec) = parameters::find(section, key) else {
-                let mut allowed: Vec<&str> = PARAMETERS.iter().filter(|p| p.section == section).map(|p| p.key).collect();
+                let mut allowed: Vec<&str> =
+                    PARAMETERS.iter().filter(|p| p.section == section).map(|p| p.key).collect();
                 if section == "simulation" {
                     allowed.push("method");
                 }
                 let suggestion = best_match(key, allowed.iter().copied(), 0.8)
                     .map(|s| format!("{section}.{s}"))
                     .or_else(|| param_elsewhere(key, Some(section)));
-                self.report(k.span().start, Problem::UnknownKey { key: path, suggestion, allowed: tick_list(allowed) });
+                self.report(
+                    k.span().start,
+                    Problem::UnknownKey { key: path, suggestion, allowed: tick_list(allowed) },
+                );
                 continue;
             };
             match self.measure(&path, value, spec.quantity) {
@@ -280,6 +291,7 @@ impl Reader<'_> {
         let mut spool: Option<Option<f64>> = None;
         let mut ports: [Option<Option<PortConnection>>; 2] = [None, None];
         let before = self.diagnostics.len();
+        let mut suggested: Vec<String> = Vec::new();
         for (k, value) in table.iter() {
             let name = k.get_ref().as_ref();
             let path = format!("{key}.{name}");
@@ -296,33 +308,51 @@ impl Reader<'_> {
             } else if let Some(p) = ["port_1", "port_2"].iter().position(|p| *p == name) {
                 ports[p] = Some(self.choice(&path, value, &PortConnection::ALL));
             } else {
-                let suggestion = best_match(name, COMMAND_KEYS, 0.8)
-                    .or(match name {
-                        "time" | "at" => Some("t"),
-                        "spool" | "command" => Some("u"),
-                        _ => None,
-                    })
-                    .map(|s| format!("{key}.{s}"));
-                self.report(k.span().start, Problem::UnknownKey { key: path, suggestion, allowed: tick_list(COMMAND_KEYS) });
+                let best = best_match(name, COMMAND_KEYS, 0.8).or(match name {
+                    "time" | "at" => Some("t"),
+                    "spool" | "command" => Some("u"),
+                    _ => None,
+                });
+                suggested.extend(best.map(String::from));
+                let suggestion = best.map(|s| format!("{key}.{s}"));
+                self.report(
+                    k.span().start,
+                    Problem::UnknownKey { key: path, suggestion, allowed: tick_list(COMMAND_KEYS) },
+                );
             }
         }
+        // A misspelt trigger or action key is reported once, as an unknown key.
+        let misspelt = |what: &[&str]| suggested.iter().any(|s| what.contains(&s.as_str()));
         match triggers.len() {
+            0 if misspelt(&["t", "when_position_above", "when_position_below"]) => {}
             0 => self.report(start, Problem::MissingTrigger { key: key.clone() }),
             1 => {}
             _ => self.report(start, Problem::MultipleTriggers { key: key.clone(), triggers }),
         }
-        let port_keys: Vec<&str> = ["port_1", "port_2"].into_iter().zip(&ports).filter(|(_, p)| p.is_some()).map(|(k, _)| k).collect();
+        let port_keys: Vec<&str> = ["port_1", "port_2"]
+            .into_iter()
+            .zip(&ports)
+            .filter(|(_, p)| p.is_some())
+            .map(|(k, _)| k)
+            .collect();
         let action = match (spool, port_keys.is_empty()) {
             (None, true) => {
-                self.report(start, Problem::MissingAction { key: key.clone() });
+                if !misspelt(&["u", "port_1", "port_2"]) {
+                    self.report(start, Problem::MissingAction { key: key.clone() });
+                }
                 None
             }
             (Some(_), false) => {
-                self.report(start, Problem::ConflictingAction { key: key.clone(), ports: tick_list(port_keys) });
+                self.report(
+                    start,
+                    Problem::ConflictingAction { key: key.clone(), ports: tick_list(port_keys) },
+                );
                 None
             }
             (Some(u), true) => u.map(ValveCommand::Spool),
-            (None, false) => Some(ValveCommand::Ports { port_1: ports[0].flatten(), port_2: ports[1].flatten() }),
+            (None, false) => {
+                Some(ValveCommand::Ports { port_1: ports[0].flatten(), port_2: ports[1].flatten() })
+            }
         };
         if let (true, Some(trigger), Some(action)) = (self.diagnostics.len() == before, trigger, action) {
             self.scenario.commands.push(Command { trigger, action });
@@ -347,18 +377,22 @@ impl Reader<'_> {
         for (spec, g) in std::mem::take(&mut self.gauges) {
             (spec.set)(&mut self.scenario, Measure::Gauge(g).resolve(exhaust));
         }
-        if let Err(errors) = self.scenario.validate() {
-            for e in errors {
-                let key = self.file_key(&e.key);
-                if self.diagnosed.contains(&key) {
-                    continue;
-                }
-                let (offset, value) = match self.seen.get(&key) {
-                    Some(seen) => (Some(seen.offset), seen.raw.clone()),
-                    None => (None, format!("{}{} (default)", e.value, si_unit_suffix(&key))),
-                };
-                self.diagnosed.insert(key.clone());
-                self.diagnostics.push((offset, Problem::OutOfRange { key, value, allowed: e.allowed }));
+        // Ranges of single values and command values first, from the scenario as read.
+        let own_range_ok = |key: &str, s: &Scenario| {
+            let spec = key.split_once('.').and_then(|(sec, k)| parameters::find(sec, k));
+            spec.is_some_and(|p| p.range.contains((p.get)(s)))
+        };
+        for e in self.scenario.validate().err().unwrap_or_default() {
+            if !own_range_ok(&e.key, &self.scenario) {
+                self.validation_error(e);
+            }
+        }
+        // Then the rules that tie parameters together, but only if every parameter is fine on
+        // its own: with one bad value the partner's check would test a value the user did not
+        // mean (a negative stroke would also reject `initial.position = 0`).
+        if !PARAMETERS.iter().any(|p| self.diagnosed.contains(&p.path())) {
+            for e in self.scenario.validate().err().unwrap_or_default() {
+                self.validation_error(e);
             }
         }
         if self.diagnostics.is_empty() {
@@ -377,15 +411,28 @@ impl Reader<'_> {
         Err(ScenarioError::Invalid(diagnostics))
     }
 
+    /// Reports an error of `Scenario::validate` unless its key already has a diagnostic.
+    fn validation_error(&mut self, e: pneusim_core::error::InvalidParameter) {
+        let key = self.file_key(&e.key);
+        if self.diagnosed.contains(&key) {
+            return;
+        }
+        let (offset, value) = match self.seen.get(&key) {
+            Some(seen) => (Some(seen.offset), seen.raw.clone()),
+            None => (None, format!("{}{} (default)", e.value, si_unit_suffix(&key))),
+        };
+        self.diagnosed.insert(key.clone());
+        self.diagnostics.push((offset, Problem::OutOfRange { key, value, allowed: e.allowed }));
+    }
+
     /// Maps a key of `Scenario::validate` (`command[k]` = k-th command read) to the file's key
     /// (`command[n]` = n-th `[[command]]` entry; they differ when an entry had errors).
     fn file_key(&self, key: &str) -> String {
-        if let Some(rest) = key.strip_prefix("command[") {
-            if let Some((k, tail)) = rest.split_once(']') {
-                if let Some(&n) = k.parse::<usize>().ok().and_then(|k| self.command_index.get(k.wrapping_sub(1))) {
-                    return format!("command[{n}]{tail}");
-                }
-            }
+        if let Some(rest) = key.strip_prefix("command[")
+            && let Some((k, tail)) = rest.split_once(']')
+            && let Some(&n) = k.parse::<usize>().ok().and_then(|k| self.command_index.get(k.wrapping_sub(1)))
+        {
+            return format!("command[{n}]{tail}");
         }
         key.to_string()
     }
@@ -402,7 +449,11 @@ fn si_unit_suffix(key: &str) -> String {
 
 /// The candidate most similar to `written` (Jaro–Winkler, case-insensitive), if at least
 /// `threshold`.
-fn best_match<'a>(written: &str, candidates: impl IntoIterator<Item = &'a str>, threshold: f64) -> Option<&'a str> {
+fn best_match<'a>(
+    written: &str,
+    candidates: impl IntoIterator<Item = &'a str>,
+    threshold: f64,
+) -> Option<&'a str> {
     let w = written.to_lowercase();
     candidates
         .into_iter()

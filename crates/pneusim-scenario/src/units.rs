@@ -160,12 +160,12 @@ pub fn all_spellings(q: Quantity) -> Vec<&'static str> {
 pub enum Measure {
     /// An SI value (absolute, for pressures).
     Absolute(f64),
-    /// A gauge pressure [Pa]: the absolute pressure is the exhaust pressure plus this.
+    /// A gauge pressure \[Pa\]: the absolute pressure is the exhaust pressure plus this.
     Gauge(f64),
 }
 
 impl Measure {
-    /// The absolute SI value, given the exhaust pressure [Pa] that gauge pressures refer to.
+    /// The absolute SI value, given the exhaust pressure \[Pa\] that gauge pressures refer to.
     pub fn resolve(self, exhaust_pressure: f64) -> f64 {
         match self {
             Measure::Absolute(v) => v,
@@ -225,7 +225,7 @@ pub enum ValueError {
     },
 }
 
-/// Reads a TOML value as quantity `q` (a number in SI, or a string "<number> <unit>").
+/// Reads a TOML value as quantity `q` (a number in SI, or a string `"<number> <unit>"`).
 pub fn parse_value(value: &DeValue<'_>, q: Quantity) -> Result<Measure, ValueError> {
     match value {
         DeValue::Integer(i) => {
@@ -257,7 +257,7 @@ pub fn toml_type(value: &DeValue<'_>) -> &'static str {
     }
 }
 
-/// Reads a string "<number> <unit>" (or "<number>" for dimensionless quantities) as `q`.
+/// Reads a string `"<number> <unit>"` (or `"<number>"` for dimensionless quantities) as `q`.
 pub fn parse_str(text: &str, q: Quantity) -> Result<Measure, ValueError> {
     let text = text.trim();
     let split = number_prefix_len(text);
@@ -286,10 +286,10 @@ pub fn parse_str(text: &str, q: Quantity) -> Result<Measure, ValueError> {
             "psig" => Some("psi"),
             _ => None,
         });
-        if let Some(base) = gauge_base {
-            if let Some(u) = find_unit(PRESSURE, base) {
-                return Ok(Measure::Gauge(number * u.factor));
-            }
+        if let Some(base) = gauge_base
+            && let Some(u) = find_unit(PRESSURE, base)
+        {
+            return Ok(Measure::Gauge(number * u.factor));
         }
     }
     if let Some(u) = find_unit(units_for(q), unit) {
@@ -299,9 +299,12 @@ pub fn parse_str(text: &str, q: Quantity) -> Result<Measure, ValueError> {
     let expected = quantity_name(q);
     let units = canonical_units(q);
     match ALL_QUANTITIES.iter().find(|&&other| find_unit(units_for(other), unit).is_some()) {
-        Some(&other) => {
-            Err(ValueError::WrongUnit { unit: unit.to_string(), unit_is: quantity_name(other), expected, units })
-        }
+        Some(&other) => Err(ValueError::WrongUnit {
+            unit: unit.to_string(),
+            unit_is: quantity_name(other),
+            expected,
+            units,
+        }),
         None => Err(ValueError::UnknownUnit { unit: unit.to_string(), expected, units }),
     }
 }
@@ -404,18 +407,56 @@ mod tests {
     #[test]
     fn every_unit_spelling_converts() {
         let cases: &[(Quantity, &[(&str, f64)])] = &[
-            (Quantity::Pressure, &[("Pa", 1.0), ("kPa", 1e3), ("MPa", 1e6), ("bar", 1e5), ("psi", 6894.757293168361)]),
-            (Quantity::Length, &[("m", 1.0), ("cm", 1e-2), ("mm", 1e-3), ("µm", 1e-6), ("um", 1e-6), ("μm", 1e-6)]),
-            (Quantity::Area, &[("m²", 1.0), ("m^2", 1.0), ("m2", 1.0), ("cm²", 1e-4), ("cm^2", 1e-4), ("cm2", 1e-4),
-                ("mm²", 1e-6), ("mm^2", 1e-6), ("mm2", 1e-6)]),
-            (Quantity::Volume, &[("m³", 1.0), ("m^3", 1.0), ("m3", 1.0), ("l", 1e-3), ("L", 1e-3), ("dm³", 1e-3),
-                ("dm^3", 1e-3), ("dm3", 1e-3), ("cm³", 1e-6), ("cm^3", 1e-6), ("cm3", 1e-6), ("ml", 1e-6),
-                ("mL", 1e-6), ("mm³", 1e-9), ("mm3", 1e-9)]),
+            (
+                Quantity::Pressure,
+                &[("Pa", 1.0), ("kPa", 1e3), ("MPa", 1e6), ("bar", 1e5), ("psi", 6894.757293168361)],
+            ),
+            (
+                Quantity::Length,
+                &[("m", 1.0), ("cm", 1e-2), ("mm", 1e-3), ("µm", 1e-6), ("um", 1e-6), ("μm", 1e-6)],
+            ),
+            (
+                Quantity::Area,
+                &[
+                    ("m²", 1.0),
+                    ("m^2", 1.0),
+                    ("m2", 1.0),
+                    ("cm²", 1e-4),
+                    ("cm^2", 1e-4),
+                    ("cm2", 1e-4),
+                    ("mm²", 1e-6),
+                    ("mm^2", 1e-6),
+                    ("mm2", 1e-6),
+                ],
+            ),
+            (
+                Quantity::Volume,
+                &[
+                    ("m³", 1.0),
+                    ("m^3", 1.0),
+                    ("m3", 1.0),
+                    ("l", 1e-3),
+                    ("L", 1e-3),
+                    ("dm³", 1e-3),
+                    ("dm^3", 1e-3),
+                    ("dm3", 1e-3),
+                    ("cm³", 1e-6),
+                    ("cm^3", 1e-6),
+                    ("cm3", 1e-6),
+                    ("ml", 1e-6),
+                    ("mL", 1e-6),
+                    ("mm³", 1e-9),
+                    ("mm3", 1e-9),
+                ],
+            ),
             (Quantity::Mass, &[("kg", 1.0), ("g", 1e-3)]),
             (Quantity::Time, &[("s", 1.0), ("ms", 1e-3), ("µs", 1e-6), ("us", 1e-6)]),
             (Quantity::Force, &[("N", 1.0), ("kN", 1e3)]),
             (Quantity::Velocity, &[("m/s", 1.0), ("mm/s", 1e-3)]),
-            (Quantity::Damping, &[("N·s/m", 1.0), ("N*s/m", 1.0), ("Ns/m", 1.0), ("N s/m", 1.0), ("N*s/mm", 1e3)]),
+            (
+                Quantity::Damping,
+                &[("N·s/m", 1.0), ("N*s/m", 1.0), ("Ns/m", 1.0), ("N s/m", 1.0), ("N*s/mm", 1e3)],
+            ),
             (Quantity::Temperature, &[("K", 1.0)]),
             (Quantity::GasConstant, &[("J/(kg·K)", 1.0), ("J/(kg*K)", 1.0), ("J/kg/K", 1.0)]),
             (Quantity::Viscosity, &[("Pa·s", 1.0), ("Pa*s", 1.0), ("mPa·s", 1e-3), ("µPa·s", 1e-6)]),
@@ -445,7 +486,8 @@ mod tests {
 
     #[test]
     fn gauge_pressures_are_relative_to_exhaust() {
-        for text in ["5 bar(g)", "5 barg", "5bar(g)", "500 kPa(g)", "0.5 MPa(g)", "500000 Pa(g)", "5 bar (g)"] {
+        for text in ["5 bar(g)", "5 barg", "5bar(g)", "500 kPa(g)", "0.5 MPa(g)", "500000 Pa(g)", "5 bar (g)"]
+        {
             let m = parse_str(text, Quantity::Pressure).unwrap();
             assert!(matches!(m, Measure::Gauge(g) if close(g, 5e5)), "{text}: {m:?}");
             assert!(close(m.resolve(1e5), 6e5));
@@ -481,7 +523,10 @@ mod tests {
             }
         );
         assert_eq!(e.to_string(), "wrong unit `bar` (a pressure); expected a length in m, cm, mm, µm");
-        assert!(matches!(parse_str("2 kg", Quantity::Time), Err(ValueError::WrongUnit { unit_is: "a mass", .. })));
+        assert!(matches!(
+            parse_str("2 kg", Quantity::Time),
+            Err(ValueError::WrongUnit { unit_is: "a mass", .. })
+        ));
         assert!(matches!(parse_str("5 mm", Quantity::Area), Err(ValueError::WrongUnit { .. })));
     }
 
@@ -495,7 +540,19 @@ mod tests {
 
     #[test]
     fn rejects_malformed_numbers() {
-        for text in ["", "bar", "six bar", "- 5 bar", ".bar", "1.2.3 bar", "1,5 bar", "e5 Pa", "nan bar", "inf Pa", "NaN"] {
+        for text in [
+            "",
+            "bar",
+            "six bar",
+            "- 5 bar",
+            ".bar",
+            "1.2.3 bar",
+            "1,5 bar",
+            "e5 Pa",
+            "nan bar",
+            "inf Pa",
+            "NaN",
+        ] {
             assert!(
                 matches!(parse_str(text, Quantity::Pressure), Err(ValueError::MalformedNumber { .. })),
                 "{text:?}: {:?}",

@@ -15,7 +15,14 @@ fn there_are_six_presets_and_each_parses_under_its_own_name() {
     let names: Vec<&str> = presets().iter().map(|(n, _)| *n).collect();
     assert_eq!(
         names,
-        ["fig3_end_to_end", "fig4_start_0p2", "fig5_start_0p1", "fig6_mid_1bar", "fig7_mid_6bar", "fig8_stop_mid"]
+        [
+            "fig3_end_to_end",
+            "fig4_start_0p2",
+            "fig5_start_0p1",
+            "fig6_mid_1bar",
+            "fig7_mid_6bar",
+            "fig8_stop_mid"
+        ]
     );
     for (name, text) in presets() {
         let s = parse_scenario(text, "not-the-name").unwrap_or_else(|e| panic!("{name}:\n{e}"));

@@ -37,7 +37,15 @@ fn report_marks_changes_and_describes_commands() {
     let col = |l: &str| l.chars().collect::<Vec<_>>().windows(2).position(|w| w == ['2', '5']).unwrap();
     let bore = line("cylinder.bore");
     let header = out.lines().find(|l| l.contains("parameter")).unwrap();
-    assert_eq!(col(&bore), header.chars().collect::<Vec<_>>().windows(5).position(|w| w.iter().collect::<String>() == "value").unwrap());
+    assert_eq!(
+        col(&bore),
+        header
+            .chars()
+            .collect::<Vec<_>>()
+            .windows(5)
+            .position(|w| w.iter().collect::<String>() == "value")
+            .unwrap()
+    );
 }
 
 #[test]
@@ -47,6 +55,11 @@ fn report_of_scenario_without_commands_says_so() {
     assert!(!out.lines().any(|l| l.starts_with('*')), "{out}");
     let s = parse_scenario("[[command]]\nwhen_position_below = \"0.1 m\"\nu = -0.5\n[[command]]\nt = \"20 ms\"\nport_1 = \"closed\"\n", "x").unwrap();
     let out = format_resolved(&s);
-    assert!(out.contains("1. when x ≤ 0.1 m: spool u = -0.5 (chamber 1 → exhaust, chamber 2 → supply, 50 % open)"), "{out}");
+    assert!(
+        out.contains(
+            "1. when x ≤ 0.1 m: spool u = -0.5 (chamber 1 → exhaust, chamber 2 → supply, 50 % open)"
+        ),
+        "{out}"
+    );
     assert!(out.contains("2. at t = 20 ms: port 1 → closed"), "{out}");
 }

@@ -1,0 +1,740 @@
+//! The RODAS4 Rosenbrock integrator.
+//!
+//! # Stage equations
+//!
+//! With `W = I/(hγ) − J`, `J = ∂f/∂y(t₀, y₀)`, `f_t = ∂f/∂t(t₀, y₀)` (zero for
+//! autonomous systems) and `C_ij` scaled by `1/h`, each step solves
+//! (Hairer & Wanner II, §IV.7, eq. (7.4') in the form of `rodas.f`):
+//!
+//! ```text
+//! W k_i = f(t₀ + c_i h, y₀ + Σ_{j<i} a_ij k_j) + Σ_{j<i} (C_ij / h) k_j + h d_i f_t,   i = 1..6
+//! ```
+//!
+//! where stages 5 and 6 are evaluated at `t₀ + h` and the method is stiffly
+//! accurate: `ŷ₁ = y₀ + Σ a_5j k_j + k₅` is the embedded order-3 solution and
+//! `y₁ = ŷ₁ + k₆` the order-4 solution, so `k₆ = y₁ − ŷ₁` is the local error
+//! estimate. Dense output (order 3, continuous extension of `rodas.f`):
+//!
+//! ```text
+//! y(t₀ + θh) = (1 − θ) y₀ + θ [ y₁ + (1 − θ) (q₁ + θ q₂) ],   q_r = Σ_{j=1..5} h_{r+1,j} k_j
+//! ```
+//!
+//! Coefficients: Hairer & Wanner II, Table 7.2 / `rodas.f` (`METH = 1`),
+//! transcribed from OrdinaryDiffEq.jl's `Rodas4Tableau`
+//! (`src/tableaus/rosenbrock_tableaus.jl`, SciML/OrdinaryDiffEq.jl), which
+//! copies `rodas.f`. A wrong digit shows up as a loss of order in the tests.
+//!
+//! # Step-size control
+//!
+//! `err = sqrt(mean_i (k₆_i / (atol_i + rtol·max(|y₀_i|, |y₁_i|)))²)`; a step
+//! is accepted if `err ≤ 1`. New step `h_new = h / fac` with
+//! `fac = clamp(err^{1/4} / safety, 1/fac_max, 1/fac_min)`, combined (on
+//! accepted steps) with Gustafsson's predictive controller exactly as in
+//! `rodas.f`: `fac_gus = (h_acc/h)·(err²/err_acc)^{1/4}/safety`, `fac =
+//! max(fac, fac_gus)`. After a rejection the next accepted step may not grow.
+//! A rejected first step shrinks by 10. Steps whose stages produce non-finite
+//! numbers are rejected and shrunk by 4; a singular `W` shrinks by 2.
+
+#![allow(clippy::needless_range_loop)] // index loops over stage vectors read best
+
+use crate::linalg::Lu;
+use crate::{OdeError, OdeSystem};
+
+/// RODAS4 coefficients (`rodas.f`, `METH = 1`; see module docs for the source).
+mod tab {
+    pub const GAMMA: f64 = 0.25;
+    pub const C2: f64 = 0.386;
+    pub const C3: f64 = 0.21;
+    pub const C4: f64 = 0.63;
+    pub const D1: f64 = 0.25;
+    pub const D2: f64 = -0.1043;
+    pub const D3: f64 = 0.1035;
+    pub const D4: f64 = -0.03620000000000023;
+    pub const A21: f64 = 1.544;
+    pub const A31: f64 = 0.9466785280815826;
+    pub const A32: f64 = 0.2557011698983284;
+    pub const A41: f64 = 3.314825187068521;
+    pub const A42: f64 = 2.896124015972201;
+    pub const A43: f64 = 0.9986419139977817;
+    pub const A51: f64 = 1.221224509226641;
+    pub const A52: f64 = 6.019134481288629;
+    pub const A53: f64 = 12.53708332932087;
+    pub const A54: f64 = -0.687886036105895;
+    pub const C21: f64 = -5.6688;
+    pub const C31: f64 = -2.430093356833875;
+    pub const C32: f64 = -0.2063599157091915;
+    pub const C41: f64 = -0.1073529058151375;
+    pub const C42: f64 = -9.594562251023355;
+    pub const C43: f64 = -20.47028614809616;
+    pub const C51: f64 = 7.496443313967647;
+    pub const C52: f64 = -10.24680431464352;
+    pub const C53: f64 = -33.99990352819905;
+    pub const C54: f64 = 11.7089089320616;
+    pub const C61: f64 = 8.083246795921522;
+    pub const C62: f64 = -7.981132988064893;
+    pub const C63: f64 = -31.52159432874371;
+    pub const C64: f64 = 16.31930543123136;
+    pub const C65: f64 = -6.058818238834054;
+    pub const H21: f64 = 10.12623508344586;
+    pub const H22: f64 = -7.487995877610167;
+    pub const H23: f64 = -34.80091861555747;
+    pub const H24: f64 = -7.992771707568823;
+    pub const H25: f64 = 1.025137723295662;
+    pub const H31: f64 = -0.6762803392801253;
+    pub const H32: f64 = 6.087714651680015;
+    pub const H33: f64 = 16.43084320892478;
+    pub const H34: f64 = 24.76722511418386;
+    pub const H35: f64 = -6.594389125716872;
+}
+use tab::*;
+
+/// Error tolerances: component `i` is weighted by `atol[i] + rtol·|y_i|`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Tolerances<const N: usize> {
+    /// Relative tolerance (≥ 0), common to all components.
+    pub rtol: f64,
+    /// Absolute tolerance per component (≥ 0; `atol[i] > 0` or `rtol > 0`).
+    pub atol: [f64; N],
+}
+
+impl<const N: usize> Tolerances<N> {
+    /// Tolerances with a per-component absolute part.
+    pub fn new(rtol: f64, atol: [f64; N]) -> Self {
+        Tolerances { rtol, atol }
+    }
+
+    /// Tolerances with the same absolute tolerance for every component.
+    pub fn uniform(rtol: f64, atol: f64) -> Self {
+        Tolerances {
+            rtol,
+            atol: [atol; N],
+        }
+    }
+}
+
+/// Integrator options. `Options::default()` gives the values listed per field.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Options {
+    /// First step size; `None` (default) selects it automatically with
+    /// Hairer's starting-step algorithm (HNW I, §II.4).
+    pub h_init: Option<f64>,
+    /// Largest step size allowed (default `f64::INFINITY`).
+    pub h_max: f64,
+    /// Absolute floor of the minimum step size; the effective minimum is
+    /// `max(h_min, 1e-14·|t|)` (default `1e-15`). A shortened last step that
+    /// lands on `t_end` is exempt.
+    pub h_min: f64,
+    /// Budget of step attempts (accepted + rejected) over the solver's
+    /// lifetime (default 10 000 000); exceeding it gives
+    /// [`OdeError::TooManySteps`].
+    pub max_steps: usize,
+    /// Consecutive rejections allowed within one [`Rodas4::step`] call before
+    /// giving up (default 50).
+    pub max_consecutive_rejects: usize,
+    /// Safety factor of the step-size controller (default 0.9).
+    pub safety: f64,
+    /// Smallest ratio `h_new / h` after a step (default 0.2).
+    pub fac_min: f64,
+    /// Largest ratio `h_new / h` after a step (default 6.0, as `rodas.f`).
+    pub fac_max: f64,
+    /// Use Gustafsson's predictive controller on accepted steps (default
+    /// `true`, as `rodas.f`); otherwise the plain controller.
+    pub gustafsson: bool,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Options {
+            h_init: None,
+            h_max: f64::INFINITY,
+            h_min: 1e-15,
+            max_steps: 10_000_000,
+            max_consecutive_rejects: 50,
+            safety: 0.9,
+            fac_min: 0.2,
+            fac_max: 6.0,
+            gustafsson: true,
+        }
+    }
+}
+
+/// Work counters since [`Rodas4::new`].
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Stats {
+    /// Accepted steps.
+    pub accepted: usize,
+    /// Rejected step attempts (error too large, non-finite values or singular
+    /// `W`).
+    pub rejected: usize,
+    /// Calls of [`OdeSystem::rhs`] made by the integrator itself (stages,
+    /// starting-step estimate). Calls made *inside* [`OdeSystem::jacobian`] or
+    /// [`OdeSystem::time_derivative`] are not visible to it: add
+    /// `N · jacobian_evals` for the default finite-difference Jacobian.
+    pub rhs_evals: usize,
+    /// Calls of [`OdeSystem::jacobian`] (one per accepted step; rejected
+    /// attempts reuse it).
+    pub jacobian_evals: usize,
+    /// LU decompositions of `W = I/(hγ) − J` (one per attempt).
+    pub lu_decompositions: usize,
+}
+
+/// Result of one successful attempt.
+struct Trial<const N: usize> {
+    y_new: [f64; N],
+    err: f64,
+    q1: [f64; N],
+    q2: [f64; N],
+}
+
+/// Why an attempt could not produce a result.
+enum Failure {
+    NonFinite,
+    Singular,
+}
+
+/// Adaptive RODAS4 integrator for `N` states; see the [module docs](self).
+///
+/// State: the last accepted step `[t_prev, t]` with its dense output, and the
+/// proposed size of the next step.
+#[derive(Clone, Debug)]
+pub struct Rodas4<const N: usize> {
+    t: f64,
+    t_prev: f64,
+    y: [f64; N],
+    y_prev: [f64; N],
+    q1: [f64; N],
+    q2: [f64; N],
+    tol: Tolerances<N>,
+    opts: Options,
+    config_error: Option<&'static str>,
+    h_next: Option<f64>,
+    h_last: f64,
+    // Gustafsson controller memory.
+    h_acc: f64,
+    err_acc: f64,
+    accepted_since_restart: usize,
+    last_rejected: bool,
+    stats: Stats,
+}
+
+#[inline(always)]
+fn all_finite<const N: usize>(v: &[f64; N]) -> bool {
+    v.iter().all(|x| x.is_finite())
+}
+
+/// Consistency check of the configuration; `Some(reason)` if invalid.
+fn validate<const N: usize>(tol: &Tolerances<N>, opts: &Options, t0: f64) -> Option<&'static str> {
+if !(tol.rtol >= 0.0 && tol.rtol.is_finite()) {
+        Some("rtol must be finite and >= 0")
+    } else if !tol.atol.iter().all(|&a| a >= 0.0 && a.is_finite()) {
+        Some("atol must be finite and >= 0")
+    } else if tol.rtol == 0.0 && tol.atol.contains(&0.0) {
+        Some("a component has atol = 0 and rtol = 0")
+    } else if !opts.h_init.is_none_or(|h| h > 0.0 && h.is_finite()) {
+        Some("h_init must be finite and > 0")
+    } else if !(opts.h_max > 0.0) || !(opts.h_min >= 0.0) || opts.h_min > opts.h_max {
+        Some("need 0 <= h_min <= h_max, h_max > 0")
+    } else if !(opts.safety > 0.0 && opts.safety <= 1.0) {
+        Some("safety must be in (0, 1]")
+    } else if !(opts.fac_min > 0.0 && opts.fac_min < 1.0 && opts.fac_max > 1.0) {
+        Some("need 0 < fac_min < 1 < fac_max")
+    } else if !t0.is_finite() {
+        Some("t0 must be finite")
+    } else {
+        None
+    }
+}
+
+impl<const N: usize> Rodas4<N> {
+    /// New integrator at `(t0, y0)`. Invalid tolerances or options are
+    /// reported as [`OdeError::InvalidConfig`] by the first step.
+    pub fn new(t0: f64, y0: [f64; N], tol: Tolerances<N>, opts: Options) -> Self {
+        let config_error = validate(&tol, &opts, t0);
+        Rodas4 {
+            t: t0,
+            t_prev: t0,
+            y: y0,
+            y_prev: y0,
+            q1: [0.0; N],
+            q2: [0.0; N],
+            tol,
+            opts,
+            config_error,
+            h_next: opts.h_init.map(|h| h.min(opts.h_max)),
+            h_last: 0.0,
+            h_acc: 0.0,
+            err_acc: 1e-2,
+            accepted_since_restart: 0,
+            last_rejected: false,
+            stats: Stats::default(),
+        }
+    }
+
+    /// End of the last accepted step (the current time).
+    #[inline]
+    pub fn t(&self) -> f64 {
+        self.t
+    }
+
+    /// Start of the last accepted step (equal to [`t`](Self::t) after
+    /// [`new`](Self::new) or [`restart`](Self::restart)).
+    #[inline]
+    pub fn t_prev(&self) -> f64 {
+        self.t_prev
+    }
+
+    /// Current state `y(t)`.
+    #[inline]
+    pub fn y(&self) -> &[f64; N] {
+        &self.y
+    }
+
+    /// State at [`t_prev`](Self::t_prev).
+    #[inline]
+    pub fn y_prev(&self) -> &[f64; N] {
+        &self.y_prev
+    }
+
+    /// Size of the last accepted step, `t − t_prev` as used in the stages
+    /// (0 before the first step and after a restart).
+    #[inline]
+    pub fn h_last(&self) -> f64 {
+        self.h_last
+    }
+
+    /// Proposed size of the next step (`None` = automatic selection pending).
+    #[inline]
+    pub fn h_next(&self) -> Option<f64> {
+        self.h_next
+    }
+
+    /// Work counters.
+    #[inline]
+    pub fn stats(&self) -> Stats {
+        self.stats
+    }
+
+    /// The tolerances in use.
+    #[inline]
+    pub fn tolerances(&self) -> &Tolerances<N> {
+        &self.tol
+    }
+
+    /// Change the tolerances for the following steps (validated like in
+    /// [`new`](Self::new)).
+    pub fn set_tolerances(&mut self, tol: Tolerances<N>) {
+        self.tol = tol;
+        self.config_error = validate(&tol, &self.opts, self.t);
+    }
+
+    /// Dense output `y(t)` for `t ∈ [t_prev, t]` of the last accepted step
+    /// (order-3 continuous extension, see the module docs). Exact (bitwise)
+    /// at both ends; outside the interval it extrapolates the polynomial.
+    /// After [`new`](Self::new)/[`restart`](Self::restart) (empty step) it
+    /// returns the current state.
+    #[inline]
+    pub fn interpolate(&self, t: f64) -> [f64; N] {
+        let dt = self.t - self.t_prev;
+        if t == self.t || dt == 0.0 {
+            return self.y;
+        }
+        if t == self.t_prev {
+            return self.y_prev;
+        }
+        let th = (t - self.t_prev) / dt;
+        let th1 = 1.0 - th;
+        let mut out = [0.0; N];
+        for i in 0..N {
+            out[i] = th1 * self.y_prev[i] + th * (self.y[i] + th1 * (self.q1[i] + th * self.q2[i]));
+        }
+        out
+    }
+
+    /// Restart at `(t, y)` after a discontinuity (e.g. an event reset): the
+    /// dense history is dropped (`t_prev = t`), controller memory is reset,
+    /// and the last proposed step size is kept as the next guess (clamped to
+    /// `h_max`). Use [`restart_with_step`](Self::restart_with_step) to choose.
+    pub fn restart(&mut self, t: f64, y: [f64; N]) {
+        let h = self.h_next;
+        self.restart_with_step(t, y, h);
+    }
+
+    /// Restart at `(t, y)` like [`restart`](Self::restart), with next step
+    /// size `h` (`None` = select automatically, as at the start).
+    pub fn restart_with_step(&mut self, t: f64, y: [f64; N], h: Option<f64>) {
+        self.t = t;
+        self.t_prev = t;
+        self.y = y;
+        self.y_prev = y;
+        self.q1 = [0.0; N];
+        self.q2 = [0.0; N];
+        self.h_last = 0.0;
+        self.h_next = h
+            .filter(|h| *h > 0.0 && h.is_finite())
+            .map(|h| h.min(self.opts.h_max));
+        self.h_acc = 0.0;
+        self.err_acc = 1e-2;
+        self.accepted_since_restart = 0;
+        self.last_rejected = false;
+        if !t.is_finite() {
+            self.config_error = Some("restart time must be finite");
+        }
+    }
+
+    /// Minimum step size at time `t`.
+    #[inline]
+    fn h_min_at(&self, t: f64) -> f64 {
+        self.opts.h_min.max(1e-14 * t.abs())
+    }
+
+    /// Weighted RMS norm with weights `atol_i + rtol·|y_i|`.
+    #[inline]
+    fn wrms(&self, v: &[f64; N], y: &[f64; N]) -> f64 {
+        let mut s = 0.0;
+        for i in 0..N {
+            let r = v[i] / (self.tol.atol[i] + self.tol.rtol * y[i].abs());
+            s += r * r;
+        }
+        (s / N as f64).sqrt()
+    }
+
+    /// Starting step (Hairer, Nørsett & Wanner I, §II.4, routine HINIT).
+    fn initial_step<S: OdeSystem<N>>(&mut self, sys: &S, f0: &[f64; N], t_end: f64) -> f64 {
+        let (t, y) = (self.t, self.y);
+        let d0 = self.wrms(&y, &y);
+        let d1 = self.wrms(f0, &y);
+        let mut h0 = if d0 < 1e-5 || d1 < 1e-5 { 1e-6 } else { 0.01 * d0 / d1 };
+        h0 = h0.min(self.opts.h_max).min(t_end - t);
+        let mut y1 = [0.0; N];
+        for i in 0..N {
+            y1[i] = y[i] + h0 * f0[i];
+        }
+        let f1 = sys.rhs(t + h0, &y1);
+        self.stats.rhs_evals += 1;
+        let mut df = [0.0; N];
+        for i in 0..N {
+            df[i] = f1[i] - f0[i];
+        }
+        let d2 = self.wrms(&df, &y) / h0;
+        let h = if !d2.is_finite() {
+            h0
+        } else {
+            let dmax = d1.max(d2);
+            let h1 = if dmax <= 1e-15 {
+                (h0 * 1e-3).max(1e-6)
+            } else {
+                (0.01 / dmax).powf(0.25)
+            };
+            (100.0 * h0).min(h1)
+        };
+        h.min(self.opts.h_max).max(self.h_min_at(t))
+    }
+
+    /// One Rosenbrock attempt of size `h` from `(t, y)`.
+    #[inline]
+    fn attempt<S: OdeSystem<N>>(
+        &mut self,
+        sys: &S,
+        h: f64,
+        jac: &[[f64; N]; N],
+        f0: &[f64; N],
+        ft: Option<&[f64; N]>,
+    ) -> Result<Trial<N>, Failure> {
+        let t = self.t;
+        let y = &self.y;
+        let fac = 1.0 / (h * GAMMA);
+        let mut w = [[0.0; N]; N];
+        for i in 0..N {
+            for j in 0..N {
+                w[i][j] = -jac[i][j];
+            }
+            w[i][i] += fac;
+        }
+        self.stats.lu_decompositions += 1;
+        let lu = Lu::factor(w).ok_or(Failure::Singular)?;
+        let ih = 1.0 / h;
+        let mut b = *f0;
+        let mut u = [0.0; N];
+
+        // Stage 1.
+        if let Some(ft) = ft {
+            for i in 0..N {
+                b[i] += h * D1 * ft[i];
+            }
+        }
+        let k1 = lu.solve(&b);
+
+        // Stage 2.
+        for i in 0..N {
+            u[i] = y[i] + A21 * k1[i];
+        }
+        let du = sys.rhs(t + C2 * h, &u);
+        for i in 0..N {
+            b[i] = du[i] + (C21 * ih) * k1[i];
+        }
+        if let Some(ft) = ft {
+            for i in 0..N {
+                b[i] += h * D2 * ft[i];
+            }
+        }
+        let k2 = lu.solve(&b);
+
+        // Stage 3.
+        for i in 0..N {
+            u[i] = y[i] + A31 * k1[i] + A32 * k2[i];
+        }
+        let du = sys.rhs(t + C3 * h, &u);
+        for i in 0..N {
+            b[i] = du[i] + ih * (C31 * k1[i] + C32 * k2[i]);
+        }
+        if let Some(ft) = ft {
+            for i in 0..N {
+                b[i] += h * D3 * ft[i];
+            }
+        }
+        let k3 = lu.solve(&b);
+
+        // Stage 4.
+        for i in 0..N {
+            u[i] = y[i] + A41 * k1[i] + A42 * k2[i] + A43 * k3[i];
+        }
+        let du = sys.rhs(t + C4 * h, &u);
+        for i in 0..N {
+            b[i] = du[i] + ih * (C41 * k1[i] + C42 * k2[i] + C43 * k3[i]);
+        }
+        if let Some(ft) = ft {
+            for i in 0..N {
+                b[i] += h * D4 * ft[i];
+            }
+        }
+        let k4 = lu.solve(&b);
+
+        // Stage 5 (at t + h; d5 = 0).
+        for i in 0..N {
+            u[i] = y[i] + A51 * k1[i] + A52 * k2[i] + A53 * k3[i] + A54 * k4[i];
+        }
+        let du = sys.rhs(t + h, &u);
+        for i in 0..N {
+            b[i] = du[i] + ih * (C51 * k1[i] + C52 * k2[i] + C53 * k3[i] + C54 * k4[i]);
+        }
+        let k5 = lu.solve(&b);
+
+        // Stage 6: embedded solution u = ŷ₁ (order 3).
+        for i in 0..N {
+            u[i] += k5[i];
+        }
+        let du = sys.rhs(t + h, &u);
+        for i in 0..N {
+            b[i] = du[i]
+                + ih * (C61 * k1[i] + C62 * k2[i] + C63 * k3[i] + C64 * k4[i] + C65 * k5[i]);
+        }
+        let k6 = lu.solve(&b);
+        self.stats.rhs_evals += 5;
+
+        let mut y_new = [0.0; N];
+        let mut s = 0.0;
+        for i in 0..N {
+            y_new[i] = u[i] + k6[i];
+            let sk = self.tol.atol[i] + self.tol.rtol * y[i].abs().max(y_new[i].abs());
+            let r = k6[i] / sk;
+            s += r * r;
+        }
+        let err = (s / N as f64).sqrt();
+        if !err.is_finite() || !all_finite(&y_new) {
+            return Err(Failure::NonFinite);
+        }
+        let mut q1 = [0.0; N];
+        let mut q2 = [0.0; N];
+        for i in 0..N {
+            q1[i] = H21 * k1[i] + H22 * k2[i] + H23 * k3[i] + H24 * k4[i] + H25 * k5[i];
+            q2[i] = H31 * k1[i] + H32 * k2[i] + H33 * k3[i] + H34 * k4[i] + H35 * k5[i];
+        }
+        Ok(Trial {
+            y_new,
+            err,
+            q1,
+            q2,
+        })
+    }
+
+    /// Record an accepted trial of size `h` ending at `t_new`.
+    #[inline]
+    fn accept(&mut self, trial: Trial<N>, h: f64, t_new: f64) {
+        self.t_prev = self.t;
+        self.y_prev = self.y;
+        self.t = t_new;
+        self.y = trial.y_new;
+        self.q1 = trial.q1;
+        self.q2 = trial.q2;
+        self.h_last = h;
+        self.stats.accepted += 1;
+        self.accepted_since_restart += 1;
+    }
+
+    /// `f(t, y)`, `J` and `∂f/∂t` at the current state.
+    #[inline]
+    #[allow(clippy::type_complexity)]
+    fn derivatives<S: OdeSystem<N>>(
+        &mut self,
+        sys: &S,
+    ) -> Result<([f64; N], [[f64; N]; N], Option<[f64; N]>), OdeError> {
+        let t = self.t;
+        let f0 = sys.rhs(t, &self.y);
+        self.stats.rhs_evals += 1;
+        if !all_finite(&f0) {
+            return Err(OdeError::NonFinite { t });
+        }
+        let jac = sys.jacobian(t, &self.y, &f0);
+        self.stats.jacobian_evals += 1;
+        let ft = sys.time_derivative(t, &self.y, &f0);
+        if !jac.iter().all(all_finite) || !ft.as_ref().is_none_or(all_finite) {
+            return Err(OdeError::NonFinite { t });
+        }
+        Ok((f0, jac, ft))
+    }
+
+    /// Take **one accepted step** (retrying rejected attempts internally),
+    /// never past `t_end`: a step that would reach beyond `t_end` (or within
+    /// 1 % of a step of it) is shortened/stretched to land exactly on
+    /// `t_end`, and then [`t`](Self::t) `== t_end` bitwise.
+    ///
+    /// Requires `t_end > t()` (`t_end = +∞` is allowed). On error the state is
+    /// unchanged (the failed attempts are only counted in the stats).
+    pub fn step<S: OdeSystem<N>>(&mut self, sys: &S, t_end: f64) -> Result<(), OdeError> {
+        if let Some(msg) = self.config_error {
+            return Err(OdeError::InvalidConfig(msg));
+        }
+        let t = self.t;
+        if t_end.is_nan() || t_end <= t {
+            return Err(OdeError::InvalidEndTime { t, t_end });
+        }
+        let (f0, jac, ft) = self.derivatives(sys)?;
+        // As in rodas.f, a rejected *first* step (of the run, or after an
+        // automatic starting-step estimate) shrinks by a factor 10.
+        let first = self.stats.accepted == 0 || self.h_next.is_none();
+        let mut h = match self.h_next {
+            Some(h) => h,
+            None => self.initial_step(sys, &f0, t_end),
+        };
+        let mut consecutive = 0usize;
+        let mut last_nonfinite = false;
+        loop {
+            if self.stats.accepted + self.stats.rejected >= self.opts.max_steps {
+                return Err(OdeError::TooManySteps {
+                    t,
+                    max: self.opts.max_steps,
+                });
+            }
+            h = h.min(self.opts.h_max);
+            let h_proposed = h;
+            let last = t + 1.01 * h >= t_end;
+            if last {
+                h = t_end - t;
+            } else if h.is_nan() || h < self.h_min_at(t) {
+                return Err(if last_nonfinite {
+                    OdeError::NonFinite { t }
+                } else {
+                    OdeError::StepSizeTooSmall { t, h }
+                });
+            }
+            match self.attempt(sys, h, &jac, &f0, ft.as_ref()) {
+                Ok(trial) if trial.err <= 1.0 => {
+                    let err = trial.err;
+                    let t_new = if last { t_end } else { t + h };
+                    self.accept(trial, h, t_new);
+                    let mut h_new = self.propose_after_accept(h, err);
+                    if last && h_proposed > h {
+                        // Shortened only to hit t_end: keep the unshortened guess.
+                        h_new = h_new.max(h_proposed);
+                    }
+                    self.h_next = Some(h_new.min(self.opts.h_max));
+                    return Ok(());
+                }
+                Ok(trial) => {
+                    last_nonfinite = false;
+                    h = if first {
+                        0.1 * h
+                    } else {
+                        h / self.controller_fac(trial.err)
+                    };
+                }
+                Err(Failure::NonFinite) => {
+                    last_nonfinite = true;
+                    h *= 0.25;
+                }
+                Err(Failure::Singular) => {
+                    last_nonfinite = false;
+                    h *= 0.5;
+                }
+            }
+            self.stats.rejected += 1;
+            self.last_rejected = true;
+            consecutive += 1;
+            if consecutive >= self.opts.max_consecutive_rejects {
+                return Err(if last_nonfinite {
+                    OdeError::NonFinite { t }
+                } else {
+                    OdeError::TooManyRejections {
+                        t,
+                        h,
+                        count: consecutive,
+                    }
+                });
+            }
+        }
+    }
+
+    /// `fac = h / h_new` of the basic controller.
+    #[inline]
+    fn controller_fac(&self, err: f64) -> f64 {
+        (err.sqrt().sqrt() / self.opts.safety).clamp(1.0 / self.opts.fac_max, 1.0 / self.opts.fac_min)
+    }
+
+    /// New step size after an accepted step of size `h` with error `err`.
+    #[inline]
+    fn propose_after_accept(&mut self, h: f64, err: f64) -> f64 {
+        let mut fac = self.controller_fac(err);
+        if self.opts.gustafsson {
+            if self.accepted_since_restart > 1 {
+                let fac_gus = (self.h_acc / h) * (err * err / self.err_acc).sqrt().sqrt()
+                    / self.opts.safety;
+                let fac_gus = fac_gus.clamp(1.0 / self.opts.fac_max, 1.0 / self.opts.fac_min);
+                fac = fac.max(fac_gus);
+            }
+            self.h_acc = h;
+            self.err_acc = err.max(1e-2);
+        }
+        let mut h_new = h / fac;
+        if self.last_rejected {
+            h_new = h_new.min(h);
+            self.last_rejected = false;
+        }
+        h_new
+    }
+
+    /// Take exactly one step of the **given size** `h` from the current state
+    /// and accept it regardless of the error estimate (for fixed-step use and
+    /// convergence studies). Returns the weighted RMS norm of the embedded
+    /// error estimate `k₆ = y₁ − ŷ₁` (see the module docs); with `rtol = 0`,
+    /// `atol = 1` that is the plain RMS of `k₆`. The adaptive controller's
+    /// proposal for the next [`step`](Self::step) is left unchanged.
+    pub fn step_fixed<S: OdeSystem<N>>(&mut self, sys: &S, h: f64) -> Result<f64, OdeError> {
+        if let Some(msg) = self.config_error {
+            return Err(OdeError::InvalidConfig(msg));
+        }
+        if !(h > 0.0 && h.is_finite()) {
+            return Err(OdeError::InvalidStepSize { h });
+        }
+        let t = self.t;
+        let (f0, jac, ft) = self.derivatives(sys)?;
+        match self.attempt(sys, h, &jac, &f0, ft.as_ref()) {
+            Ok(trial) => {
+                let err = trial.err;
+                self.accept(trial, h, t + h);
+                Ok(err)
+            }
+            Err(Failure::NonFinite) => Err(OdeError::NonFinite { t }),
+            Err(Failure::Singular) => Err(OdeError::SingularMatrix { t, h }),
+        }
+    }
+}

@@ -1,0 +1,219 @@
+//! Order of convergence, embedded estimate, dense output, tolerance proportionality.
+
+mod common;
+use common::*;
+use pneusim_ode::{OdeSystem, Options, Rodas4, Tolerances};
+
+/// Maximum global error over the nodes of `n` fixed steps on `[0, t_end]`.
+fn fixed_step_error<S: OdeSystem<N>, const N: usize>(
+    sys: &S,
+    y0: [f64; N],
+    t_end: f64,
+    n: usize,
+    exact: impl Fn(f64) -> [f64; N],
+) -> f64 {
+    let mut s = Rodas4::new(0.0, y0, Tolerances::uniform(0.0, 1.0), Options::default());
+    let h = t_end / n as f64;
+    let mut e: f64 = 0.0;
+    for _ in 0..n {
+        s.step_fixed(sys, h).unwrap();
+        e = e.max(max_abs_diff(s.y(), &exact(s.t())));
+    }
+    e
+}
+
+fn check_order(name: &str, errs: &[f64], lo: f64, hi: f64) {
+    let orders = observed_orders(errs);
+    println!("{name}: errors {}\n{name}: observed orders {orders:.3?} (expected in [{lo}, {hi}])", fe(errs));
+    for &p in &orders[orders.len() - 2..] {
+        assert!(p >= lo && p <= hi, "{name}: observed order {p:.3} not in [{lo}, {hi}]");
+    }
+}
+
+#[test]
+fn global_order_is_4_with_fixed_steps() {
+    // Rosenbrock order theory assumes the exact Jacobian: analytic ones here.
+    let ns = [20, 40, 80, 160];
+    let t_end = 2.0;
+
+    let e: Vec<f64> = ns
+        .iter()
+        .map(|&n| fixed_step_error(&ForcedDecay, [1.0], t_end, n, |t| [ForcedDecay::exact(t)]))
+        .collect();
+    check_order("y' = -y + sin t", &e, 3.7, 4.5);
+
+    let e: Vec<f64> = ns
+        .iter()
+        .map(|&n| fixed_step_error(&NonlinearForced, [1.0], t_end, n, |t| [NonlinearForced::exact(t)]))
+        .collect();
+    check_order("y' = -(y - sin t)^2 + cos t", &e, 3.7, 4.5);
+
+    let e: Vec<f64> = ns
+        .iter()
+        .map(|&n| fixed_step_error(&KeplerAnalytic, [1.0, 0.0, 0.0, 1.0], t_end, n, Kepler::exact))
+        .collect();
+    check_order("Kepler", &e, 3.7, 4.5);
+
+    // The default finite-difference Jacobian changes the errors only marginally.
+    let e_fd: Vec<f64> = ns
+        .iter()
+        .map(|&n| fixed_step_error(&Kepler, [1.0, 0.0, 0.0, 1.0], t_end, n, Kepler::exact))
+        .collect();
+    println!("Kepler with FD Jacobian: errors {}", fe(&e_fd));
+    for (a, b) in e.iter().zip(&e_fd) {
+        assert!((a - b).abs() < 0.05 * a, "FD Jacobian changed the error: {a:e} vs {b:e}");
+    }
+}
+
+#[test]
+fn dropping_the_time_derivative_loses_order() {
+    // Sanity check that the ∂f/∂t terms matter (and that the order test can fail).
+    struct NoDt;
+    impl OdeSystem<1> for NoDt {
+        fn rhs(&self, t: f64, y: &[f64; 1]) -> [f64; 1] {
+            NonlinearForced.rhs(t, y)
+        }
+        fn jacobian(&self, t: f64, y: &[f64; 1], f: &[f64; 1]) -> [[f64; 1]; 1] {
+            NonlinearForced.jacobian(t, y, f)
+        }
+    }
+    let t_end = 2.0;
+    let e: Vec<f64> = [20, 40, 80, 160]
+        .iter()
+        .map(|&n| fixed_step_error(&NoDt, [1.0], t_end, n, |t| [NonlinearForced::exact(t)]))
+        .collect();
+    let orders = observed_orders(&e);
+    println!("without df/dt: errors {}, orders {orders:.3?} (expected clearly < 3.7)", fe(&e));
+    assert!(*orders.last().unwrap() < 3.5);
+}
+
+#[test]
+fn embedded_estimate_is_order_3_and_local_error_order_4() {
+    // One step from the exact initial value: the estimate k6 = y1 − ŷ1 is the
+    // local error of the order-3 solution, O(h^4); the order-4 solution has a
+    // local error O(h^5).
+    let hs = [0.2, 0.1, 0.05, 0.025];
+    let mut est = Vec::new();
+    let mut loc = Vec::new();
+    for &h in &hs {
+        let mut s = Rodas4::new(0.0, [1.0, 0.0, 0.0, 1.0], Tolerances::uniform(0.0, 1.0), Options::default());
+        let e = s.step_fixed(&Kepler, h).unwrap();
+        est.push(e);
+        loc.push(max_abs_diff(s.y(), &Kepler::exact(h)));
+    }
+    let oe = observed_orders(&est);
+    let ol = observed_orders(&loc);
+    println!("h = {hs:?}\nestimate (RMS k6) {} orders {oe:.3?} (expected ~4)\nlocal error {} orders {ol:.3?} (expected ~5)", fe(&est), fe(&loc));
+    for (&p, &q) in oe.iter().zip(&ol).skip(1) {
+        assert!((3.6..=4.5).contains(&p), "estimate order {p}");
+        assert!((4.5..=5.6).contains(&q), "local error order {q}");
+    }
+    // The estimate dominates the true local error of the propagated solution.
+    assert!(est.iter().zip(&loc).all(|(e, l)| e > l));
+}
+
+#[test]
+fn dense_output_is_exact_at_ends_and_accurate_inside() {
+    let tol = Tolerances::uniform(1e-8, 1e-10);
+    let mut s = Rodas4::new(0.0, [1.0, 0.0, 0.0, 1.0], tol, Options::default());
+    let t_end = 10.0;
+    let mut max_inner: f64 = 0.0;
+    let mut max_node: f64 = 0.0;
+    let mut steps = 0;
+    while s.t() < t_end {
+        let y_before = *s.y();
+        s.step(&Kepler, t_end).unwrap();
+        steps += 1;
+        assert_eq!(s.interpolate(s.t_prev()), y_before, "interpolate(t_prev) must be y_prev");
+        assert_eq!(s.interpolate(s.t()), *s.y(), "interpolate(t) must be y");
+        // Also exact when t is computed, not passed through.
+        let (a, b) = (s.t_prev(), s.t());
+        assert_eq!(s.interpolate(a + (b - a)), *s.y());
+        max_node = max_node.max(max_abs_diff(s.y(), &Kepler::exact(s.t())));
+        for k in 1..8 {
+            let t = a + (b - a) * k as f64 / 8.0;
+            max_inner = max_inner.max(max_abs_diff(&s.interpolate(t), &Kepler::exact(t)));
+        }
+    }
+    println!("Kepler rtol 1e-8: {steps} steps, max error at nodes {max_node:.3e}, inside steps {max_inner:.3e} (limit 1e-6)");
+    assert!(max_inner < 1e-6);
+    assert!(max_inner < 50.0 * max_node.max(1e-9));
+}
+
+#[test]
+fn dense_output_local_order() {
+    // Error of the continuous extension at θ = 1/2 after one step from the exact
+    // value: O(h^4) for an order-3 dense output.
+    let hs = [0.4, 0.2, 0.1, 0.05];
+    let errs: Vec<f64> = hs
+        .iter()
+        .map(|&h| {
+            let mut s = Rodas4::new(0.0, [1.0, 0.0, 0.0, 1.0], Tolerances::uniform(0.0, 1.0), Options::default());
+            s.step_fixed(&Kepler, h).unwrap();
+            max_abs_diff(&s.interpolate(0.5 * h), &Kepler::exact(0.5 * h))
+        })
+        .collect();
+    let o = observed_orders(&errs);
+    println!("dense output at mid-step: errors {}, orders {o:.3?} (expected ~4, in [3.5, 5.5])", fe(&errs));
+    for &p in &o[1..] {
+        assert!((3.5..=5.5).contains(&p), "dense order {p}");
+    }
+}
+
+#[test]
+fn error_decreases_with_tolerance() {
+    let t_end = 10.0;
+    let mut prev = f64::INFINITY;
+    let mut errs = Vec::new();
+    for k in [4, 6, 8, 10] {
+        let rtol = 10f64.powi(-k);
+        let mut s = Rodas4::new(0.0, [1.0, 0.0, 0.0, 1.0], Tolerances::uniform(rtol, rtol), Options::default());
+        while s.t() < t_end {
+            s.step(&Kepler, t_end).unwrap();
+        }
+        let e = max_abs_diff(s.y(), &Kepler::exact(t_end));
+        println!("rtol = atol = 1e-{k}: error {e:.3e}, steps {}", s.stats().accepted);
+        assert!(e < prev, "error must decrease as rtol decreases");
+        prev = e;
+        errs.push(e);
+    }
+    // Six orders of magnitude in tolerance buy at least four in error.
+    assert!(errs[3] < 1e-4 * errs[0], "errors {}", fe(&errs));
+}
+
+#[test]
+fn restart_continues_like_uninterrupted_integration() {
+    let tol = Tolerances::uniform(1e-10, 1e-12);
+    let (t_mid, t_end) = (2.5, 5.0);
+    let mut a = Rodas4::new(0.0, [1.0], tol, Options::default());
+    while a.t() < t_end {
+        a.step(&NonlinearForced, t_end).unwrap();
+    }
+    let mut b = Rodas4::new(0.0, [1.0], tol, Options::default());
+    while b.t() < t_mid {
+        b.step(&NonlinearForced, t_mid).unwrap();
+    }
+    assert_eq!(b.t(), t_mid);
+    let y_mid = *b.y();
+    let h_guess = b.h_next();
+    b.restart(t_mid, y_mid);
+    assert_eq!((b.t(), b.t_prev()), (t_mid, t_mid));
+    assert_eq!(b.h_next(), h_guess, "restart keeps the step-size guess");
+    assert_eq!(b.interpolate(t_mid + 1.0), y_mid, "no dense history after restart");
+    while b.t() < t_end {
+        b.step(&NonlinearForced, t_end).unwrap();
+    }
+    // Automatic step selection after restart_with_step(.., None).
+    let mut c = Rodas4::new(0.0, [1.0], tol, Options::default());
+    c.step(&NonlinearForced, t_mid).unwrap();
+    c.restart_with_step(t_mid, y_mid, None);
+    assert_eq!(c.h_next(), None);
+    while c.t() < t_end {
+        c.step(&NonlinearForced, t_end).unwrap();
+    }
+    let ex = NonlinearForced::exact(t_end);
+    let (ea, eb, ec) = (a.y()[0] - ex, b.y()[0] - ex, c.y()[0] - ex);
+    println!("error uninterrupted {ea:.3e}, restart {eb:.3e}, restart auto-h {ec:.3e}; |a-b| = {:.3e}", (a.y()[0] - b.y()[0]).abs());
+    assert!((a.y()[0] - b.y()[0]).abs() < 1e-8);
+    assert!(eb.abs() < 1e-8 && ec.abs() < 1e-8);
+}
