@@ -1,0 +1,182 @@
+//! End-to-end tests of the `pneusim` binary: outputs, exit codes, and that bad input writes
+//! nothing.
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn pneusim(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_pneusim")).args(args).output().expect("runs")
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn write(dir: &Path, name: &str, text: &str) -> String {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p.to_string_lossy().into_owned()
+}
+
+const GOOD: &str = r#"
+name = "short"
+[simulation]
+duration = "50 ms"
+[initial]
+p2 = "6 bar"
+[[command]]
+t = 0
+u = 1.0
+"#;
+
+#[test]
+fn run_writes_csv_and_figure() {
+    let dir = tempfile::tempdir().unwrap();
+    let f = write(dir.path(), "good.toml", GOOD);
+    let out = dir.path().join("out");
+    let o = pneusim(&["run", &f, "--out", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let csv = std::fs::read_to_string(out.join("good.csv")).unwrap();
+    let mut lines = csv.lines();
+    assert_eq!(lines.next(), Some("t,x,v,p1,p2,force"));
+    assert_eq!(lines.count(), 501, "samples at k·0.1 ms for k = 0..500");
+    let png = std::fs::read(out.join("good.png")).unwrap();
+    assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
+}
+
+#[test]
+fn run_no_plot_and_svg() {
+    let dir = tempfile::tempdir().unwrap();
+    let f = write(dir.path(), "good.toml", GOOD);
+    let out = dir.path().join("out");
+    let o = pneusim(&["run", &f, "--out", out.to_str().unwrap(), "--no-plot"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(out.join("good.csv").exists());
+    assert!(!out.join("good.png").exists());
+    let o = pneusim(&["run", &f, "--out", out.to_str().unwrap(), "--format", "svg"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(std::fs::read_to_string(out.join("good.svg")).unwrap().contains("<svg"));
+}
+
+/// One invalid file among valid ones: exit 2, every problem named, nothing written.
+#[test]
+fn bad_input_writes_nothing_and_exits_2() {
+    let cases: &[(&str, &str, &str)] = &[
+        ("unknown_key", "[cylinder]\nboer = \"25 mm\"\n", "cylinder.bore"),
+        ("unknown_section", "[cylindre]\nbore = 0.025\n", "cylinder"),
+        ("wrong_unit", "[cylinder]\nbore = \"6 bar\"\n", "cylinder.bore"),
+        ("unknown_unit", "[cylinder]\nbore = \"6 furlong\"\n", "cylinder.bore"),
+        ("negative_mass", "[load]\nmass = -1\n", "load.mass"),
+        ("zero_bore", "[cylinder]\nbore = 0\n", "cylinder.bore"),
+        ("zero_stroke", "[cylinder]\nstroke = \"0 mm\"\n", "cylinder.stroke"),
+        ("zero_duration", "[simulation]\nduration = 0\n", "simulation.duration"),
+        ("negative_pressure", "[supply]\npressure = \"-6 bar\"\n", "supply.pressure"),
+        ("zero_temperature", "[gas]\ntemperature = \"0 K\"\n", "gas.temperature"),
+        ("x0_outside", "[initial]\nposition = \"400 mm\"\n", "initial.position"),
+        ("u_outside", "[[command]]\nt = 0\nu = 1.5\n", "command[1].u"),
+        ("no_trigger", "[[command]]\nu = 1.0\n", "command[1]"),
+        ("two_triggers", "[[command]]\nt = 0\nwhen_position_above = 0.1\nu = 1.0\n", "command[1]"),
+        (
+            "interval_too_long",
+            "[simulation]\nduration = \"1 ms\"\noutput_interval = \"2 ms\"\n",
+            "simulation.output_interval",
+        ),
+        ("nan", "[load]\nmass = nan\n", "load.mass"),
+        ("inf", "[load]\nforce = inf\n", "load.force"),
+        ("bad_port", "[[command]]\nt = 0\nport_1 = \"open\"\n", "command[1].port_1"),
+        ("syntax", "[load\nmass = 2\n", "syntax.toml:1:"),
+    ];
+    for (name, text, key) in cases {
+        let dir = tempfile::tempdir().unwrap();
+        let good = write(dir.path(), "good.toml", GOOD);
+        let bad = write(dir.path(), &format!("{name}.toml"), text);
+        let out = dir.path().join("out");
+        let o = pneusim(&["run", &good, &bad, "--out", out.to_str().unwrap()]);
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{name}: exit code; stderr:\n{err}");
+        assert!(err.contains(key), "{name}: the message does not name `{key}`:\n{err}");
+        assert!(err.contains(&format!("{name}.toml")), "{name}: the message does not name the file:\n{err}");
+        assert!(!err.contains("panicked"), "{name}: panic:\n{err}");
+        assert!(
+            !out.exists() || std::fs::read_dir(&out).unwrap().next().is_none(),
+            "{name}: files were written"
+        );
+    }
+}
+
+#[test]
+fn error_names_the_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let bad =
+        write(dir.path(), "bad.toml", "name = \"x\"\n\n[cylinder]\nstroke = \"0.3 m\"\nbore = \"6 bar\"\n");
+    let o = pneusim(&["check", &bad]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = stderr(&o);
+    assert!(err.contains("bad.toml:5"), "no line 5 in:\n{err}");
+    assert!(err.contains("6 bar"), "the value is not quoted:\n{err}");
+}
+
+#[test]
+fn missing_file_is_bad_input() {
+    let o = pneusim(&["check", "/nonexistent/nothing.toml"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("nothing.toml"));
+}
+
+#[test]
+fn check_prints_resolved_parameters_with_units() {
+    let dir = tempfile::tempdir().unwrap();
+    let f = write(dir.path(), "good.toml", GOOD);
+    let o = pneusim(&["check", &f]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = String::from_utf8_lossy(&o.stdout);
+    for needle in ["cylinder.bore", "supply.pressure", "load.mass", "simulation.duration", "bar", "mm"] {
+        assert!(text.contains(needle), "`{needle}` missing from:\n{text}");
+    }
+}
+
+#[test]
+fn paper_writes_six_presets_and_report() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("figures");
+    let o = pneusim(&["paper", "--out", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let names = [
+        "fig3_end_to_end",
+        "fig4_start_0p2",
+        "fig5_start_0p1",
+        "fig6_mid_1bar",
+        "fig7_mid_6bar",
+        "fig8_stop_mid",
+    ];
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    for n in names {
+        assert!(out.join(format!("{n}.csv")).exists(), "{n}.csv");
+        assert!(out.join(format!("{n}.png")).exists(), "{n}.png");
+        assert!(report.contains(&format!("{n}.png")), "report does not show {n}.png");
+    }
+    let fig8 = std::fs::read_to_string(out.join("fig8_stop_mid.csv")).unwrap();
+    assert_eq!(fig8.lines().count(), 10_002, "fig8 runs 1 s at 0.1 ms: header + 10 001 rows");
+}
+
+#[test]
+fn bench_prints_one_line_per_scenario() {
+    let dir = tempfile::tempdir().unwrap();
+    let f = write(dir.path(), "good.toml", GOOD);
+    let o = pneusim(&["bench", &f, "--runs", "3", "--seconds", "0"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = String::from_utf8_lossy(&o.stdout);
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines.len(), 1, "{text}");
+    assert!(lines[0].starts_with("short") && lines[0].contains(" us/run"), "{text}");
+}
+
+#[test]
+fn help_explains_the_commands() {
+    let o = pneusim(&["--help"]);
+    assert!(o.status.success());
+    let text = String::from_utf8_lossy(&o.stdout);
+    for c in ["run", "paper", "check", "bench", "Examples"] {
+        assert!(text.contains(c), "--help lacks `{c}`");
+    }
+}
