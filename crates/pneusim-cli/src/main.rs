@@ -33,6 +33,7 @@ const EXAMPLES: &str = "Examples:
   pneusim paper --out figures          reproduce the paper's six experiments (CSV, PNG, report.md)
   pneusim run my.toml --out results    run a scenario: results/my.csv and results/my.png
   pneusim check my.toml                validate and print every resolved parameter with its unit
+  pneusim reference                    every scenario key with unit, default and allowed range
   pneusim bench                        time the six presets";
 
 #[derive(Subcommand, Debug)]
@@ -71,6 +72,9 @@ enum Command {
         #[arg(required = true, value_name = "FILE")]
         files: Vec<PathBuf>,
     },
+    /// Print the scenario-file reference: every key with its unit, default, allowed range and
+    /// accepted unit strings, as Markdown.
+    Reference,
     /// Time scenarios (default: the six presets): at least 20 runs and 0.5 s each, at the same
     /// accuracy as `run`, without I/O; prints `<name>  <median> us/run`.
     Bench {
@@ -92,6 +96,10 @@ fn main() -> ExitCode {
         Command::Run { files, out, no_plot, format } => cmd_run(&files, &out, (!no_plot).then_some(format)),
         Command::Paper { out, format } => cmd_paper(&out, format),
         Command::Check { files } => cmd_check(&files),
+        Command::Reference => {
+            print!("{}", pneusim_scenario::scenario_reference_markdown());
+            Ok(())
+        }
         Command::Bench { files, runs, seconds } => cmd_bench(&files, runs, seconds),
     };
     match result {

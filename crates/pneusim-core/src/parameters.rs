@@ -95,20 +95,41 @@ impl Range {
         match (self.min.is_finite(), self.max.is_finite()) {
             (false, false) => "a finite number".to_string(),
             (true, false) => {
-                format!("a finite number {} {}{u}", if self.min_inclusive { "≥" } else { ">" }, self.min)
+                format!(
+                    "a finite number {} {}{u}",
+                    if self.min_inclusive { "≥" } else { ">" },
+                    short_number(self.min)
+                )
             }
             (false, true) => {
-                format!("a finite number {} {}{u}", if self.max_inclusive { "≤" } else { "<" }, self.max)
+                format!(
+                    "a finite number {} {}{u}",
+                    if self.max_inclusive { "≤" } else { "<" },
+                    short_number(self.max)
+                )
             }
             (true, true) => format!(
                 "a number in {}{}, {}{}{u}",
                 if self.min_inclusive { "[" } else { "(" },
-                self.min,
-                self.max,
+                short_number(self.min),
+                short_number(self.max),
                 if self.max_inclusive { "]" } else { ")" }
             ),
         }
     }
+}
+
+/// A number for messages: Rust's shortest form, or 6 significant digits when that is long
+/// (so 5/3 reads "1.66667", not "1.6666666666666667").
+pub fn short_number(x: f64) -> String {
+    let s = x.to_string();
+    if s.len() <= 10 {
+        return s;
+    }
+    let g = format!("{x:.5e}");
+    let v: f64 = g.parse().unwrap_or(x);
+    let s = v.to_string();
+    if s.len() <= 12 { s } else { g }
 }
 
 /// Metadata of one scalar scenario parameter.
@@ -249,7 +270,7 @@ impl Scenario {
             errors.push(InvalidParameter {
                 key: "initial.position".into(),
                 value: x0.to_string(),
-                allowed: format!("a position in [0, {stroke}] m (0 to the stroke)"),
+                allowed: format!("a position in [0, {}] m (0 to the stroke)", short_number(stroke)),
             });
         }
         let sim = &self.simulation;
@@ -257,13 +278,16 @@ impl Scenario {
             errors.push(InvalidParameter {
                 key: "simulation.output_interval".into(),
                 value: sim.output_interval.to_string(),
-                allowed: format!("at most simulation.duration = {} s", sim.duration),
+                allowed: format!("at most simulation.duration = {} s", short_number(sim.duration)),
             });
         } else if sim.duration / sim.output_interval > MAX_SAMPLES {
             errors.push(InvalidParameter {
                 key: "simulation.output_interval".into(),
                 value: sim.output_interval.to_string(),
-                allowed: format!("at least duration / {MAX_SAMPLES:e} = {} s", sim.duration / MAX_SAMPLES),
+                allowed: format!(
+                    "at least duration / {MAX_SAMPLES:e} = {} s",
+                    short_number(sim.duration / MAX_SAMPLES)
+                ),
             });
         }
         let gas = &self.params.gas;
@@ -308,5 +332,48 @@ impl Scenario {
             }
         }
         if errors.is_empty() { Ok(()) } else { Err(errors) }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_pass_validation_and_every_key_is_unique() {
+        assert_eq!(Scenario::default().validate(), Ok(()));
+        let mut keys: Vec<String> = PARAMETERS.iter().map(|p| p.path()).collect();
+        keys.sort();
+        keys.dedup();
+        assert_eq!(keys.len(), PARAMETERS.len());
+    }
+
+    #[test]
+    fn every_default_is_inside_its_range_and_accessors_round_trip() {
+        let mut s = Scenario::default();
+        for p in PARAMETERS {
+            assert!(p.range.contains(p.default), "{} default {} outside {:?}", p.path(), p.default, p.range);
+            assert_eq!((p.get)(&s), p.default, "{}", p.path());
+            (p.set)(&mut s, 0.123);
+            assert_eq!((p.get)(&s), 0.123, "{} setter and getter disagree", p.path());
+        }
+    }
+
+    #[test]
+    fn short_numbers_read_well() {
+        assert_eq!(short_number(5.0 / 3.0), "1.66667");
+        assert_eq!(short_number(0.3), "0.3");
+        assert_eq!(short_number(0.049999999999999996), "0.05");
+        assert_eq!(Range::open_closed(1.0, 5.0 / 3.0).describe("–"), "a number in (1, 1.66667]");
+    }
+
+    #[test]
+    fn cross_field_rules_name_their_key() {
+        let mut s = Scenario::default();
+        s.initial.position = 0.4;
+        s.simulation.output_interval = 1.0;
+        s.params.valve.laminar_ratio = 0.5;
+        let keys: Vec<String> = s.validate().unwrap_err().into_iter().map(|e| e.key).collect();
+        assert_eq!(keys, ["initial.position", "simulation.output_interval", "valve.laminar_ratio"]);
     }
 }
