@@ -437,7 +437,7 @@ feeding a symmetric rodless double-acting cylinder (bore 25 mm, stroke 300 mm): 
 with a choked and a subsonic branch (paper eq. 2–3), chambers of varying volume (isothermal unless \
 the scenario asks for another thermodynamic level), laminar leakage across the piston (eq. 7), \
 viscous and Coulomb friction, and inelastic end stops. All pressures are absolute (1 bar = 10⁵ Pa). \
-The model follows the project's model contract (MODEL.md), which completes the paper with \
+The model follows pneusim's model specification (docs/MODEL.md in the repository), which completes the paper with \
 assumptions it did not state — valve area, dead volumes, moving mass, friction, leakage gap, a \
 laminar flow region near equal pressures, the direction of motion in Fig. 4–7 and the stop \
 position in Fig. 8 — so the curves can be compared with the paper's qualitatively, not line by line.";

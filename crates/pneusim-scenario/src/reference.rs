@@ -125,11 +125,9 @@ mod tests {
         assert!(!exhaust.contains("(g)") && exhaust.contains("`kPa`"), "{exhaust}");
     }
 
-    /// The README must carry the generated reference verbatim between its markers.
-    /// Ignored until the README exists: un-ignore then (and paste the output of
-    /// `scenario_reference_markdown()` between the markers).
+    /// The README must carry the generated reference verbatim between its markers
+    /// (`pneusim reference` prints it).
     #[test]
-    #[ignore = "README.md does not exist yet"]
     fn readme_contains_generated_reference() {
         let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../README.md");
         let readme = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("cannot read {path}: {e}"));
@@ -142,7 +140,7 @@ mod tests {
             readme[from..to].trim_matches('\n'),
             expected.trim_matches('\n'),
             "README scenario reference is stale; replace the text between the markers with \
-             the output of pneusim_scenario::scenario_reference_markdown()"
+             the output of `pneusim reference`"
         );
     }
 }
