@@ -1,4 +1,15 @@
-//! pneusim core: physics and simulation driver (no I/O).
+//! pneusim core: the physics of an electro-pneumatic actuator and the simulation driver.
+//!
+//! No file, terminal or TOML I/O here, so that a command line, an FMU, a Python module or a
+//! WASM page can all use it. Start with [`params::Scenario`] (every parameter, SI units,
+//! MODEL.md §9 defaults), [`run::run`] (a whole scenario to a [`trace::Trace`]) or
+//! [`simulation::Simulation`] (the stepping API).
+
+/// The README's Rust examples, compiled and run as doctests.
+#[cfg(doctest)]
+#[doc = include_str!("../../../README.md")]
+pub struct ReadmeDoctests;
+
 pub mod error;
 pub mod gas;
 pub mod model;
