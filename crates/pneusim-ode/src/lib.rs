@@ -32,6 +32,23 @@
 //! * [`locate_root`] / [`locate_root_bracket`] — event location on a scalar
 //!   function (Illinois method with a bisection safeguard).
 //!
+//! ## Notes for drivers
+//!
+//! * **Time dependence.** Systems are treated as autonomous unless
+//!   [`OdeSystem::time_derivative`] returns `∂f/∂t`; a non-autonomous `f`
+//!   without it still converges, but only with order 1 (see the tests).
+//! * **Events.** Sign checks of an event function at `t_prev` and `t` miss a
+//!   double crossing inside one step (e.g. a ball that leaves the floor and
+//!   comes back within one long step of an exactly-integrated parabola): bound
+//!   [`Options::h_max`] by the shortest time between events, or also check
+//!   points of [`Rodas4::interpolate`] inside the step. [`locate_root`] returns
+//!   the point just *after* the crossing, so a restart there does not
+//!   re-trigger the same event.
+//! * **Cost per step.** One Jacobian, one LU of an `N × N` matrix and 6
+//!   right-hand-side calls per attempt (plus `N` calls for the default
+//!   finite-difference Jacobian); rejected attempts reuse the Jacobian. All
+//!   data lives on the stack; nothing allocates.
+//!
 //! ## Typical driver loop
 //!
 //! ```

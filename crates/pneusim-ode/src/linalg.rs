@@ -17,7 +17,7 @@ pub(crate) struct Lu<const N: usize> {
 impl<const N: usize> Lu<N> {
     /// Factor `a`; `None` if a pivot is zero or non-finite (numerically
     /// singular or NaN-contaminated matrix).
-    #[inline]
+    #[inline(always)]
     pub(crate) fn factor(mut a: [[f64; N]; N]) -> Option<Self> {
         let mut perm = [0usize; N];
         for (i, p) in perm.iter_mut().enumerate() {
@@ -53,15 +53,11 @@ impl<const N: usize> Lu<N> {
                 }
             }
         }
-        Some(Lu {
-            lu: a,
-            inv_diag,
-            perm,
-        })
+        Some(Lu { lu: a, inv_diag, perm })
     }
 
     /// Solve `A x = b`.
-    #[inline]
+    #[inline(always)]
     pub(crate) fn solve(&self, b: &[f64; N]) -> [f64; N] {
         let mut x = [0.0; N];
         for i in 0..N {
@@ -99,12 +95,7 @@ mod tests {
     #[test]
     fn solves_matrix_that_needs_pivoting() {
         // a[0][0] = 0 forces a row swap.
-        let a = [
-            [0.0, 2.0, 1.0, -1.0],
-            [1.0, 1.0, 0.0, 3.0],
-            [4.0, -2.0, 5.0, 0.5],
-            [-1.0, 0.0, 2.0, 1.0],
-        ];
+        let a = [[0.0, 2.0, 1.0, -1.0], [1.0, 1.0, 0.0, 3.0], [4.0, -2.0, 5.0, 0.5], [-1.0, 0.0, 2.0, 1.0]];
         let x_true = [1.0, -2.0, 0.5, 3.0];
         let b = matvec(&a, &x_true);
         let x = Lu::factor(a).expect("regular").solve(&b);

@@ -88,6 +88,9 @@ mod tab {
 }
 use tab::*;
 
+/// Absolute cap on the step size (keeps `t + h` finite when `h_max = ∞`).
+const H_ABS_MAX: f64 = 1e300;
+
 /// Error tolerances: component `i` is weighted by `atol[i] + rtol·|y_i|`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Tolerances<const N: usize> {
@@ -105,10 +108,7 @@ impl<const N: usize> Tolerances<N> {
 
     /// Tolerances with the same absolute tolerance for every component.
     pub fn uniform(rtol: f64, atol: f64) -> Self {
-        Tolerances {
-            rtol,
-            atol: [atol; N],
-        }
+        Tolerances { rtol, atol: [atol; N] }
     }
 }
 
@@ -224,7 +224,7 @@ fn all_finite<const N: usize>(v: &[f64; N]) -> bool {
 
 /// Consistency check of the configuration; `Some(reason)` if invalid.
 fn validate<const N: usize>(tol: &Tolerances<N>, opts: &Options, t0: f64) -> Option<&'static str> {
-if !(tol.rtol >= 0.0 && tol.rtol.is_finite()) {
+    if !(tol.rtol >= 0.0 && tol.rtol.is_finite()) {
         Some("rtol must be finite and >= 0")
     } else if !tol.atol.iter().all(|&a| a >= 0.0 && a.is_finite()) {
         Some("atol must be finite and >= 0")
@@ -232,7 +232,12 @@ if !(tol.rtol >= 0.0 && tol.rtol.is_finite()) {
         Some("a component has atol = 0 and rtol = 0")
     } else if !opts.h_init.is_none_or(|h| h > 0.0 && h.is_finite()) {
         Some("h_init must be finite and > 0")
-    } else if !(opts.h_max > 0.0) || !(opts.h_min >= 0.0) || opts.h_min > opts.h_max {
+    } else if opts.h_max.is_nan()
+        || opts.h_min.is_nan()
+        || opts.h_max <= 0.0
+        || opts.h_min < 0.0
+        || opts.h_min > opts.h_max
+    {
         Some("need 0 <= h_min <= h_max, h_max > 0")
     } else if !(opts.safety > 0.0 && opts.safety <= 1.0) {
         Some("safety must be in (0, 1]")
@@ -369,9 +374,7 @@ impl<const N: usize> Rodas4<N> {
         self.q1 = [0.0; N];
         self.q2 = [0.0; N];
         self.h_last = 0.0;
-        self.h_next = h
-            .filter(|h| *h > 0.0 && h.is_finite())
-            .map(|h| h.min(self.opts.h_max));
+        self.h_next = h.filter(|h| *h > 0.0 && h.is_finite()).map(|h| h.min(self.opts.h_max));
         self.h_acc = 0.0;
         self.err_acc = 1e-2;
         self.accepted_since_restart = 0;
@@ -420,18 +423,14 @@ impl<const N: usize> Rodas4<N> {
             h0
         } else {
             let dmax = d1.max(d2);
-            let h1 = if dmax <= 1e-15 {
-                (h0 * 1e-3).max(1e-6)
-            } else {
-                (0.01 / dmax).powf(0.25)
-            };
+            let h1 = if dmax <= 1e-15 { (h0 * 1e-3).max(1e-6) } else { (0.01 / dmax).powf(0.25) };
             (100.0 * h0).min(h1)
         };
         h.min(self.opts.h_max).max(self.h_min_at(t))
     }
 
     /// One Rosenbrock attempt of size `h` from `(t, y)`.
-    #[inline]
+    #[inline(always)]
     fn attempt<S: OdeSystem<N>>(
         &mut self,
         sys: &S,
@@ -525,8 +524,7 @@ impl<const N: usize> Rodas4<N> {
         }
         let du = sys.rhs(t + h, &u);
         for i in 0..N {
-            b[i] = du[i]
-                + ih * (C61 * k1[i] + C62 * k2[i] + C63 * k3[i] + C64 * k4[i] + C65 * k5[i]);
+            b[i] = du[i] + ih * (C61 * k1[i] + C62 * k2[i] + C63 * k3[i] + C64 * k4[i] + C65 * k5[i]);
         }
         let k6 = lu.solve(&b);
         self.stats.rhs_evals += 5;
@@ -549,12 +547,7 @@ impl<const N: usize> Rodas4<N> {
             q1[i] = H21 * k1[i] + H22 * k2[i] + H23 * k3[i] + H24 * k4[i] + H25 * k5[i];
             q2[i] = H31 * k1[i] + H32 * k2[i] + H33 * k3[i] + H34 * k4[i] + H35 * k5[i];
         }
-        Ok(Trial {
-            y_new,
-            err,
-            q1,
-            q2,
-        })
+        Ok(Trial { y_new, err, q1, q2 })
     }
 
     /// Record an accepted trial of size `h` ending at `t_new`.
@@ -620,12 +613,10 @@ impl<const N: usize> Rodas4<N> {
         let mut last_nonfinite = false;
         loop {
             if self.stats.accepted + self.stats.rejected >= self.opts.max_steps {
-                return Err(OdeError::TooManySteps {
-                    t,
-                    max: self.opts.max_steps,
-                });
+                return Err(OdeError::TooManySteps { t, max: self.opts.max_steps });
             }
-            h = h.min(self.opts.h_max);
+            // H_ABS_MAX keeps t + h finite even with h_max = t_end = ∞.
+            h = h.min(self.opts.h_max).min(H_ABS_MAX);
             let h_proposed = h;
             let last = t + 1.01 * h >= t_end;
             if last {
@@ -652,11 +643,7 @@ impl<const N: usize> Rodas4<N> {
                 }
                 Ok(trial) => {
                     last_nonfinite = false;
-                    h = if first {
-                        0.1 * h
-                    } else {
-                        h / self.controller_fac(trial.err)
-                    };
+                    h = if first { 0.1 * h } else { h / self.controller_fac(trial.err) };
                 }
                 Err(Failure::NonFinite) => {
                     last_nonfinite = true;
@@ -674,11 +661,7 @@ impl<const N: usize> Rodas4<N> {
                 return Err(if last_nonfinite {
                     OdeError::NonFinite { t }
                 } else {
-                    OdeError::TooManyRejections {
-                        t,
-                        h,
-                        count: consecutive,
-                    }
+                    OdeError::TooManyRejections { t, h, count: consecutive }
                 });
             }
         }
@@ -696,8 +679,7 @@ impl<const N: usize> Rodas4<N> {
         let mut fac = self.controller_fac(err);
         if self.opts.gustafsson {
             if self.accepted_since_restart > 1 {
-                let fac_gus = (self.h_acc / h) * (err * err / self.err_acc).sqrt().sqrt()
-                    / self.opts.safety;
+                let fac_gus = (self.h_acc / h) * (err * err / self.err_acc).sqrt().sqrt() / self.opts.safety;
                 let fac_gus = fac_gus.clamp(1.0 / self.opts.fac_max, 1.0 / self.opts.fac_min);
                 fac = fac.max(fac_gus);
             }

@@ -103,7 +103,11 @@ fn embedded_estimate_is_order_3_and_local_error_order_4() {
     }
     let oe = observed_orders(&est);
     let ol = observed_orders(&loc);
-    println!("h = {hs:?}\nestimate (RMS k6) {} orders {oe:.3?} (expected ~4)\nlocal error {} orders {ol:.3?} (expected ~5)", fe(&est), fe(&loc));
+    println!(
+        "h = {hs:?}\nestimate (RMS k6) {} orders {oe:.3?} (expected ~4)\nlocal error {} orders {ol:.3?} (expected ~5)",
+        fe(&est),
+        fe(&loc)
+    );
     for (&p, &q) in oe.iter().zip(&ol).skip(1) {
         assert!((3.6..=4.5).contains(&p), "estimate order {p}");
         assert!((4.5..=5.6).contains(&q), "local error order {q}");
@@ -135,7 +139,9 @@ fn dense_output_is_exact_at_ends_and_accurate_inside() {
             max_inner = max_inner.max(max_abs_diff(&s.interpolate(t), &Kepler::exact(t)));
         }
     }
-    println!("Kepler rtol 1e-8: {steps} steps, max error at nodes {max_node:.3e}, inside steps {max_inner:.3e} (limit 1e-6)");
+    println!(
+        "Kepler rtol 1e-8: {steps} steps, max error at nodes {max_node:.3e}, inside steps {max_inner:.3e} (limit 1e-6)"
+    );
     assert!(max_inner < 1e-6);
     assert!(max_inner < 50.0 * max_node.max(1e-9));
 }
@@ -148,7 +154,8 @@ fn dense_output_local_order() {
     let errs: Vec<f64> = hs
         .iter()
         .map(|&h| {
-            let mut s = Rodas4::new(0.0, [1.0, 0.0, 0.0, 1.0], Tolerances::uniform(0.0, 1.0), Options::default());
+            let mut s =
+                Rodas4::new(0.0, [1.0, 0.0, 0.0, 1.0], Tolerances::uniform(0.0, 1.0), Options::default());
             s.step_fixed(&Kepler, h).unwrap();
             max_abs_diff(&s.interpolate(0.5 * h), &Kepler::exact(0.5 * h))
         })
@@ -167,7 +174,8 @@ fn error_decreases_with_tolerance() {
     let mut errs = Vec::new();
     for k in [4, 6, 8, 10] {
         let rtol = 10f64.powi(-k);
-        let mut s = Rodas4::new(0.0, [1.0, 0.0, 0.0, 1.0], Tolerances::uniform(rtol, rtol), Options::default());
+        let mut s =
+            Rodas4::new(0.0, [1.0, 0.0, 0.0, 1.0], Tolerances::uniform(rtol, rtol), Options::default());
         while s.t() < t_end {
             s.step(&Kepler, t_end).unwrap();
         }
@@ -213,7 +221,10 @@ fn restart_continues_like_uninterrupted_integration() {
     }
     let ex = NonlinearForced::exact(t_end);
     let (ea, eb, ec) = (a.y()[0] - ex, b.y()[0] - ex, c.y()[0] - ex);
-    println!("error uninterrupted {ea:.3e}, restart {eb:.3e}, restart auto-h {ec:.3e}; |a-b| = {:.3e}", (a.y()[0] - b.y()[0]).abs());
+    println!(
+        "error uninterrupted {ea:.3e}, restart {eb:.3e}, restart auto-h {ec:.3e}; |a-b| = {:.3e}",
+        (a.y()[0] - b.y()[0]).abs()
+    );
     assert!((a.y()[0] - b.y()[0]).abs() < 1e-8);
     assert!(eb.abs() < 1e-8 && ec.abs() < 1e-8);
 }

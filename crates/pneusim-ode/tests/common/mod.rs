@@ -85,10 +85,7 @@ impl OdeSystem<2> for VanDerPol {
         [y[1], ((1.0 - y[0] * y[0]) * y[1] - y[0]) / self.eps]
     }
     fn jacobian(&self, _t: f64, y: &[f64; 2], _f: &[f64; 2]) -> [[f64; 2]; 2] {
-        [
-            [0.0, 1.0],
-            [(-2.0 * y[0] * y[1] - 1.0) / self.eps, (1.0 - y[0] * y[0]) / self.eps],
-        ]
+        [[0.0, 1.0], [(-2.0 * y[0] * y[1] - 1.0) / self.eps, (1.0 - y[0] * y[0]) / self.eps]]
     }
 }
 
