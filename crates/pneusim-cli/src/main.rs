@@ -3,7 +3,6 @@
 //!
 //! Exit codes: 0 success, 2 bad input (nothing written), 1 simulation or output failure.
 
-mod bench;
 mod csv;
 mod input;
 mod plot;
@@ -191,7 +190,7 @@ fn cmd_check(files: &[PathBuf]) -> Result<(), Failure> {
 fn cmd_bench(files: &[PathBuf], runs: usize, seconds: f64) -> Result<(), Failure> {
     let inputs = if files.is_empty() { input::presets()? } else { input::read_files(files)? };
     for inp in &inputs {
-        let r = bench::time_scenario(&inp.scenario, runs.max(1), seconds)
+        let r = pneusim_core::bench::time_scenario(&inp.scenario, runs.max(1), seconds)
             .map_err(|e| Failure::Simulation { name: inp.scenario.name.clone(), error: e })?;
         println!(
             "{:<24} {:>10.1} us/run   ({} runs, {} steps/run)",
@@ -216,3 +215,6 @@ impl Format {
         }
     }
 }
+
+#[global_allocator]
+static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;

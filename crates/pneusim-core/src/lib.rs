@@ -10,6 +10,7 @@
 #[doc = include_str!("../../../README.md")]
 pub struct ReadmeDoctests;
 
+pub mod bench;
 pub mod error;
 pub mod gas;
 pub mod model;

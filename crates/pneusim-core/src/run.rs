@@ -2,7 +2,6 @@
 //! the output on the grid t_k = k·Δ (MODEL.md §8).
 
 use crate::error::Error;
-use crate::model::State;
 use crate::params::{Command, Scenario, Trigger};
 use crate::simulation::{OutputGrid, PositionWatch, Simulation, Statistics, Stop};
 use crate::trace::{Column, Trace};
@@ -26,9 +25,9 @@ pub fn run(scenario: &Scenario) -> Result<RunOutput, Error> {
     let mut grid = OutputGrid::new(sim_settings.duration, sim_settings.output_interval);
     let t_final = grid.end();
     let area = sim.actuator().area;
-    // Samples are collected as states and turned into columns once at the end: one push per
-    // sample keeps the output cheap next to the integration.
-    let mut samples: Vec<State> = Vec::with_capacity(grid.last + 1);
+    // x, v, p1, p2 are appended segment by segment; t and force are derived at the end.
+    let n = grid.last + 1;
+    let mut states: [Vec<f64>; 4] = std::array::from_fn(|_| Vec::with_capacity(n));
     let commands = &scenario.commands;
     let mut fired_at: Vec<Option<f64>> = vec![None; commands.len()];
 
@@ -55,7 +54,7 @@ pub fn run(scenario: &Scenario) -> Result<RunOutput, Error> {
                 }
             }
         }
-        let stop = sim.integrate(t_next, &watches, &mut grid, |_, s| samples.push(*s))?;
+        let stop = sim.integrate(t_next, &watches, &mut grid, |segment| segment.append_to(&mut states))?;
         let watch = match stop {
             Stop::Watch { index } => Some(watched[index]),
             Stop::Reached => None,
@@ -65,27 +64,22 @@ pub fn run(scenario: &Scenario) -> Result<RunOutput, Error> {
             break;
         }
     }
-    debug_assert_eq!(samples.len(), grid.last + 1);
-    let trace = base_trace(&samples, &grid, area);
+    debug_assert_eq!(states[0].len(), n, "every output instant sampled");
+    let trace = base_trace(states, &grid, area);
     Ok(RunOutput { trace, statistics: sim.statistics(), fired_at })
 }
 
-/// The columns t, x, v, p1, p2, force of `samples` taken at the instants of `grid`.
-fn base_trace(samples: &[State], grid: &OutputGrid, area: f64) -> Trace {
-    let column = |i: usize, values: Vec<f64>| {
-        let (name, unit) = Trace::BASE_COLUMNS[i];
-        Column { name, unit, values }
-    };
-    Trace {
-        columns: vec![
-            column(0, (0..samples.len()).map(|k| grid.time(k)).collect()),
-            column(1, samples.iter().map(|s| s.x).collect()),
-            column(2, samples.iter().map(|s| s.v).collect()),
-            column(3, samples.iter().map(|s| s.p1).collect()),
-            column(4, samples.iter().map(|s| s.p2).collect()),
-            column(5, samples.iter().map(|s| (s.p1 - s.p2) * area).collect()),
-        ],
-    }
+/// The trace t, x, v, p1, p2, force from the sampled states x, v, p1, p2 on `grid`.
+fn base_trace(states: [Vec<f64>; 4], grid: &OutputGrid, area: f64) -> Trace {
+    let t = (0..states[0].len()).map(|k| grid.time(k)).collect();
+    let force = states[2].iter().zip(&states[3]).map(|(p1, p2)| (p1 - p2) * area).collect();
+    let columns = std::iter::once(t)
+        .chain(states)
+        .chain(std::iter::once(force))
+        .zip(Trace::BASE_COLUMNS)
+        .map(|(values, (name, unit))| Column { name, unit, values })
+        .collect();
+    Trace { columns }
 }
 
 /// Applies, in file order, every command not yet fired whose trigger holds now; `watch` is a

@@ -15,7 +15,7 @@
 //!
 //! Entering a stop while F_net already points away by more than F_C leaves the piston free.
 
-use pneusim_ode::{OdeSystem, Options, Rodas4, Tolerances, locate_root};
+use pneusim_ode::{DenseStep, OdeSystem, Options, Rodas4, Tolerances, locate_root};
 
 use crate::error::Error;
 use crate::model::{Actuator, Mode, State};
@@ -186,7 +186,7 @@ impl Simulation {
     /// Integrates to time `t` with the current valve command.
     pub fn advance_to(&mut self, t: f64) -> Result<(), Error> {
         let mut none = OutputGrid::NONE;
-        self.integrate(t, &[], &mut none, |_, _| {}).map(|_| ())
+        self.integrate(t, &[], &mut none, |_| {}).map(|_| ())
     }
 
     /// Applies spool command `u` and integrates to time `t`.
@@ -206,12 +206,13 @@ impl Simulation {
         }
     }
 
-    /// Integrates up to `t_end`, or until one of `watches` fires. `sample(t, state)` is called,
-    /// from the solver's dense output, at every instant of `grid` that the integration passes.
+    /// Integrates up to `t_end`, or until one of `watches` fires. `sample` is called with a
+    /// [`Segment`] of the solver's dense output for every run of grid instants t_k that the
+    /// integration passes.
     ///
     /// A watch fires when its condition becomes true; one that already holds at the current
     /// time does not fire (the caller checks those itself).
-    pub fn integrate<F: FnMut(f64, &State)>(
+    pub fn integrate<F: FnMut(&Segment)>(
         &mut self,
         t_end: f64,
         watches: &[PositionWatch],
@@ -389,11 +390,10 @@ impl OutputGrid {
         self.time(self.last)
     }
 
-    /// Calls `sample` for every unsampled instant up to and including `t1`, from the dense
-    /// output of the solver's last step. At a stop, x and v are the stop's exact values (the
-    /// interpolant of a constant is constant only to rounding).
+    /// Hands `sample` the unsampled instants up to and including `t1` with the dense output
+    /// of the solver's last step.
     #[inline]
-    fn sample<F: FnMut(f64, &State)>(
+    fn sample<F: FnMut(&Segment)>(
         &mut self,
         solver: &Rodas4<4>,
         mode: Mode,
@@ -401,14 +401,88 @@ impl OutputGrid {
         t1: f64,
         sample: &mut F,
     ) {
-        while self.next <= self.last {
-            let t = self.time(self.next);
-            if t > t1 {
-                break;
+        let start = self.next;
+        // The first instant after t1: floor(t1/Δ) + 1, corrected for rounding of k·Δ.
+        let mut end = ((t1 / self.interval).floor() as usize).saturating_add(1).min(self.last + 1).max(start);
+        while end > start && self.time(end - 1) > t1 {
+            end -= 1;
+        }
+        while end <= self.last && self.time(end) <= t1 {
+            end += 1;
+        }
+        self.next = end;
+        if self.next > start {
+            let pinned = match mode {
+                Mode::Free => None,
+                Mode::AtLeftStop => Some(0.0),
+                Mode::AtRightStop => Some(stroke),
+            };
+            sample(&Segment {
+                instants: start..self.next,
+                interval: self.interval,
+                dense: solver.dense_step(),
+                pinned,
+            });
+        }
+    }
+}
+
+/// A run of output instants t_k = k·Δ, k ∈ `instants`, inside one solver step, with that
+/// step's dense output.
+#[derive(Debug, Clone)]
+pub struct Segment {
+    /// Indices k of the instants.
+    pub instants: std::ops::Range<usize>,
+    /// Δ [s].
+    pub interval: f64,
+    /// The step's interpolant.
+    pub dense: DenseStep<4>,
+    /// At a stop: the position x it pins (v is then 0).
+    pub pinned: Option<f64>,
+}
+
+impl Segment {
+    /// The state at instant k.
+    pub fn state(&self, k: usize) -> State {
+        let mut s = State::from_array(&self.dense.eval(self.theta(k)));
+        if let Some(x) = self.pinned {
+            (s.x, s.v) = (x, 0.0);
+        }
+        s
+    }
+
+    #[inline]
+    fn theta(&self, k: usize) -> f64 {
+        let d = &self.dense;
+        if d.h > 0.0 { (k as f64 * self.interval - d.t_prev) / d.h } else { 0.0 }
+    }
+
+    /// Appends x, v, p1, p2 at the segment's instants to `columns[0..4]` (which must hold
+    /// exactly the instants before this segment), one state component at a time so that
+    /// each loop is a plain polynomial evaluation.
+    pub fn append_to(&self, columns: &mut [Vec<f64>; 4]) {
+        let d = &self.dense;
+        let n = self.instants.len();
+        // θ_j = (t_{k0+j} − t_prev)/h = a + j·b
+        let (a, b) = if d.h > 0.0 {
+            ((self.instants.start as f64 * self.interval - d.t_prev) / d.h, self.interval / d.h)
+        } else {
+            (0.0, 0.0)
+        };
+        for (i, column) in columns.iter_mut().enumerate() {
+            debug_assert_eq!(column.len(), self.instants.start);
+            match (i, self.pinned) {
+                (0, Some(x)) => column.extend(std::iter::repeat_n(x, n)),
+                (1, Some(_)) => column.extend(std::iter::repeat_n(0.0, n)),
+                _ => {
+                    let (y0, y1, q1, q2) = (d.y_prev[i], d.y[i], d.q1[i], d.q2[i]);
+                    column.extend((0..n).map(|j| {
+                        let th = a + j as f64 * b;
+                        let th1 = 1.0 - th;
+                        th1 * y0 + th * (y1 + th1 * (q1 + th * q2))
+                    }));
+                }
             }
-            let s = pin_to_stop(State::from_array(&solver.interpolate(t)), mode, stroke);
-            sample(t, &s);
-            self.next += 1;
         }
     }
 }

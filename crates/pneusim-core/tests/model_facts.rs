@@ -50,7 +50,6 @@ fn leakage_with_piston_held_conserves_total_mass_and_equalises() {
         initial: Initial { position: 0.0, velocity: 0.0, p1: 2.0 * BAR, p2: 5.0 * BAR },
         ..Scenario::default()
     });
-    let mut s = s;
     let mut sim = sim(&s);
     assert_eq!(sim.mode(), Mode::AtLeftStop);
     let a = Actuator::new(&s.params);

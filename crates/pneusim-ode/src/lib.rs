@@ -89,7 +89,7 @@ pub mod rodas4;
 mod root;
 mod system;
 
-pub use rodas4::{Options, Rodas4, Stats, Tolerances};
+pub use rodas4::{DenseStep, Options, Rodas4, Stats, Tolerances};
 pub use root::{locate_root, locate_root_bracket};
 pub use system::{
     DEFAULT_FD_SCALE, OdeSystem, finite_difference_jacobian, finite_difference_jacobian_scaled,

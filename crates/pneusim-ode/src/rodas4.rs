@@ -332,6 +332,21 @@ impl<const N: usize> Rodas4<N> {
         self.config_error = validate(&tol, &self.opts, self.t);
     }
 
+    /// The dense-output polynomial of the last accepted step, for callers that evaluate it
+    /// at many points (output grids): [`DenseStep::eval`] takes θ = (t − t_prev)/h and
+    /// skips the division and end-point checks of [`interpolate`](Self::interpolate).
+    #[inline]
+    pub fn dense_step(&self) -> DenseStep<N> {
+        DenseStep {
+            t_prev: self.t_prev,
+            h: self.t - self.t_prev,
+            y_prev: self.y_prev,
+            y: self.y,
+            q1: self.q1,
+            q2: self.q2,
+        }
+    }
+
     /// Dense output `y(t)` for `t ∈ [t_prev, t]` of the last accepted step
     /// (order-3 continuous extension, see the module docs). Exact (bitwise)
     /// at both ends; outside the interval it extrapolates the polynomial.
@@ -346,13 +361,7 @@ impl<const N: usize> Rodas4<N> {
         if t == self.t_prev {
             return self.y_prev;
         }
-        let th = (t - self.t_prev) / dt;
-        let th1 = 1.0 - th;
-        let mut out = [0.0; N];
-        for i in 0..N {
-            out[i] = th1 * self.y_prev[i] + th * (self.y[i] + th1 * (self.q1[i] + th * self.q2[i]));
-        }
-        out
+        continuous_extension(&self.y_prev, &self.y, &self.q1, &self.q2, (t - self.t_prev) / dt)
     }
 
     /// Restart at `(t, y)` after a discontinuity (e.g. an event reset): the
@@ -719,4 +728,55 @@ impl<const N: usize> Rodas4<N> {
             Err(Failure::Singular) => Err(OdeError::SingularMatrix { t, h }),
         }
     }
+}
+
+/// The order-3 continuous extension of one RODAS4 step,
+/// `y(θ) = (1−θ)·y₀ + θ·[y₁ + (1−θ)·(q₁ + θ·q₂)]`, θ = (t − t_prev)/h ∈ [0, 1].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DenseStep<const N: usize> {
+    /// Start of the step.
+    pub t_prev: f64,
+    /// Length of the step (0 right after a restart: the polynomial is then constant).
+    pub h: f64,
+    /// State at the start.
+    pub y_prev: [f64; N],
+    /// State at the end.
+    pub y: [f64; N],
+    /// First correction coefficient of the interpolant.
+    pub q1: [f64; N],
+    /// Second correction coefficient of the interpolant.
+    pub q2: [f64; N],
+}
+
+impl<const N: usize> DenseStep<N> {
+    /// The interpolant at θ ∈ [0, 1] (exact at θ = 1 up to rounding; use
+    /// [`Rodas4::interpolate`] where bitwise end values matter).
+    #[inline]
+    pub fn eval(&self, theta: f64) -> [f64; N] {
+        continuous_extension(&self.y_prev, &self.y, &self.q1, &self.q2, theta)
+    }
+
+    /// Component `i` of the interpolant at θ.
+    #[inline]
+    pub fn eval_component(&self, i: usize, theta: f64) -> f64 {
+        let th1 = 1.0 - theta;
+        th1 * self.y_prev[i] + theta * (self.y[i] + th1 * (self.q1[i] + theta * self.q2[i]))
+    }
+}
+
+/// `(1−θ)·y₀ + θ·[y₁ + (1−θ)·(q₁ + θ·q₂)]`.
+#[inline]
+fn continuous_extension<const N: usize>(
+    y0: &[f64; N],
+    y1: &[f64; N],
+    q1: &[f64; N],
+    q2: &[f64; N],
+    theta: f64,
+) -> [f64; N] {
+    let th1 = 1.0 - theta;
+    let mut out = [0.0; N];
+    for i in 0..N {
+        out[i] = th1 * y0[i] + theta * (y1[i] + th1 * (q1[i] + theta * q2[i]));
+    }
+    out
 }

@@ -1,10 +1,11 @@
-//! `pneusim bench`: repeated runs of a scenario without I/O, reported as a median.
+//! Timing of whole runs without I/O, reported as a median (used by `pneusim bench` and
+//! `cargo bench`). Speed is measured here, never asserted in tests.
 
 use std::time::Instant;
 
-use pneusim_core::error::Error;
-use pneusim_core::params::Scenario;
-use pneusim_core::run::run;
+use crate::error::Error;
+use crate::params::Scenario;
+use crate::run::run;
 
 /// Timing of one scenario.
 pub struct BenchResult {
