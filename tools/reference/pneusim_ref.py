@@ -1,10 +1,11 @@
 #!/usr/bin/env python3
 """Independent SciPy reference implementation of the pneusim actuator model.
 
-Implements /work/shared/MODEL.md sections 1-12 (isothermal level only):
-orifice law (§2), ideal valve (§3), chambers (§4), leakage (§5), piston
-mechanics with the three-mode end-stop machine (§6), commands (§7), CSV
-output (§8), defaults (§9) and the scenario TOML format (§11).
+Implements /work/shared/MODEL.md sections 1-14: orifice law (§2), ideal
+valve (§3), chambers (§4), leakage (§5), piston mechanics with the three-mode
+end-stop machine (§6), commands (§7), CSV output (§8), defaults (§9), the
+scenario TOML format (§11), the thermodynamic levels isothermal / polytropic /
+energy (§13) and the ISO 6358 valve flow model (§14).
 
 It was written without looking at the Rust code, to cross-check it.
 
@@ -13,7 +14,8 @@ Usage:
                            [--rtol 1e-10] [--atol-scale RTOL]
     python3 pneusim_ref.py SCENARIO.toml --time N     # timing only
 
-State y = (x, v, p1, p2), SI units, absolute pressures.
+State y = (x, v, p1, p2) (+ (T1, T2) at the energy level), SI units,
+absolute pressures.
 """
 
 from __future__ import annotations
@@ -78,6 +80,12 @@ _u("temperature", 1.0, "degC", "C", offset=273.15)
 _u("gas_constant", 1.0, "J/(kg*K)", "J/kg/K", "J/(K*kg)")
 _u("viscosity", 1.0, "Pa*s", "Pas")
 _u("viscosity", 1e-3, "mPa*s")
+# §14 sonic conductance: 1 dm^3/(s*bar) = 1e-3 m^3 / (s * 1e5 Pa) = 1e-8 m^3/(s*Pa)
+_u("conductance", 1.0, "m^3/(s*Pa)", "m3/(s*Pa)", "m^3/s/Pa", "m3/s/Pa")
+_u("conductance", 1e-8, "dm^3/(s*bar)", "dm3/(s*bar)", "dm^3/s/bar", "dm3/s/bar",
+   "l/(s*bar)", "L/(s*bar)", "l/s/bar", "L/s/bar")
+# §13 heat transfer coefficient
+_u("heat_transfer", 1.0, "W/(m^2*K)", "W/(m2*K)", "W/m^2/K", "W/m2/K", "W/(K*m^2)")
 
 
 def _normalise_unit(s: str) -> str:
@@ -153,6 +161,10 @@ SCHEMA: dict[str, dict[str, tuple[str, float]]] = {
         "max_area": ("area", 10e-6),
         "discharge_coefficient": ("dimensionless", 0.7),
         "laminar_ratio": ("dimensionless", 0.999),
+        # §14 (used with flow_model = "iso6358"); None = resolved after parsing
+        "sonic_conductance": ("conductance", None),
+        "critical_pressure_ratio": ("dimensionless", 0.3),
+        "subsonic_index": ("dimensionless", 0.5),
     },
     "cylinder": {
         "bore": ("length", 25e-3),
@@ -173,12 +185,30 @@ SCHEMA: dict[str, dict[str, tuple[str, float]]] = {
         "velocity": ("velocity", 0.0),
         "p1": ("pressure", 1e5),
         "p2": ("pressure", 1e5),
+        # §13 energy level; None = gas.temperature
+        "T1": ("temperature", None),
+        "T2": ("temperature", None),
     },
     "simulation": {"duration": ("time", 0.5), "output_interval": ("time", 1e-4)},
+    # §13
+    "thermodynamics": {
+        "alpha_in": ("dimensionless", 1.4),
+        "alpha_out": ("dimensionless", 1.0),
+        "alpha_volume": ("dimensionless", 1.2),
+        "heat_transfer_coefficient": ("heat_transfer", 20.0),
+        "wall_temperature": ("temperature", None),   # None = gas.temperature
+    },
 }
 
-# string-valued keys of later levels: accepted only at their isothermal/orifice value
-STRING_KEYS = {("thermodynamics", "model"): "isothermal", ("valve", "flow_model"): "orifice"}
+# string-valued keys: allowed values (the first is the default)
+STRING_KEYS = {("thermodynamics", "model"): ("isothermal", "polytropic", "energy"),
+               ("valve", "flow_model"): ("orifice", "iso6358")}
+LEVELS = STRING_KEYS[("thermodynamics", "model")]
+FLOW_MODELS = STRING_KEYS[("valve", "flow_model")]
+
+# §14 ISO 8778 reference atmosphere
+RHO0 = 1.185      # kg/m^3
+T0_ISO = 293.15   # K
 
 FREE, LEFT, RIGHT = 0, 1, 2
 MODE_NAMES = {FREE: "free", LEFT: "at_left_stop", RIGHT: "at_right_stop"}
@@ -207,6 +237,8 @@ class Scenario:
     name: str = ""
     description: str = ""
     warnings: list[str] = field(default_factory=list)
+    level: str = "isothermal"       # §13 thermodynamics.model
+    flow_model: str = "orifice"     # §14 valve.flow_model
 
     def __getitem__(self, k: str) -> float:
         return self.p[k]
@@ -227,6 +259,7 @@ def scenario_from_dict(data: dict, strict: bool = False) -> Scenario:
         warnings.append(msg)
 
     p: dict[str, float] = {}
+    strings = {k: v[0] for k, v in STRING_KEYS.items()}
     for sec, keys in SCHEMA.items():
         for k, (_dim, dflt) in keys.items():
             p[f"{sec}.{k}"] = dflt
@@ -248,10 +281,12 @@ def scenario_from_dict(data: dict, strict: bool = False) -> Scenario:
             continue
         for k, val in body.items():
             if (sec, k) in STRING_KEYS:
-                if val != STRING_KEYS[(sec, k)]:
+                allowed = STRING_KEYS[(sec, k)]
+                if not isinstance(val, str) or val not in allowed:
                     raise ScenarioError(
-                        f"{sec}.{k} = {val!r}: this reference implements only "
-                        f"{STRING_KEYS[(sec, k)]!r}")
+                        f"{sec}.{k} = {val!r}: must be one of "
+                        + ", ".join(repr(a) for a in allowed))
+                strings[(sec, k)] = val
                 continue
             if sec not in SCHEMA or k not in SCHEMA[sec]:
                 unknown(f"unknown key {sec}.{k} (ignored)")
@@ -282,6 +317,41 @@ def scenario_from_dict(data: dict, strict: bool = False) -> Scenario:
         raise ScenarioError("gas.heat_capacity_ratio must be > 1")
     if not (0 < p["valve.laminar_ratio"] <= 1):
         raise ScenarioError("valve.laminar_ratio must be in (0, 1]")
+
+    # §13 / §14 defaults that depend on other keys, and their validation
+    level = strings[("thermodynamics", "model")]
+    flow_model = strings[("valve", "flow_model")]
+    for k in ("thermodynamics.wall_temperature", "initial.T1", "initial.T2"):
+        if p[k] is None:
+            p[k] = p["gas.temperature"]
+        if not p[k] > 0:
+            raise ScenarioError(f"{k} = {p[k]!r}: must be > 0 (K)")
+    for k in ("thermodynamics.alpha_in", "thermodynamics.alpha_out",
+              "thermodynamics.alpha_volume", "thermodynamics.heat_transfer_coefficient"):
+        if p[k] < 0:
+            raise ScenarioError(f"{k} = {p[k]!r}: must be >= 0")
+    if p["valve.sonic_conductance"] is None:
+        # not in MODEL.md §9/§14: this reference uses the conductance whose choked flow equals
+        # the orifice law's choked flow at T = T0 (Cq*a_max*C1 = C*rho0*sqrt(T0)), and warns.
+        g, R = p["gas.heat_capacity_ratio"], p["gas.gas_constant"]
+        C1 = math.sqrt(g / R * (2.0 / (g + 1.0)) ** ((g + 1.0) / (g - 1.0)))
+        p["valve.sonic_conductance"] = (p["valve.discharge_coefficient"] * p["valve.max_area"] * C1
+                                        / (RHO0 * math.sqrt(T0_ISO)))
+        if flow_model == "iso6358":
+            warnings.append(
+                f"valve.sonic_conductance not given: using the orifice-equivalent "
+                f"{p['valve.sonic_conductance']:.6g} m^3/(s*Pa) "
+                f"({p['valve.sonic_conductance'] / 1e-8:.6g} dm^3/(s*bar))")
+    if p["valve.sonic_conductance"] < 0:
+        raise ScenarioError(f"valve.sonic_conductance = {p['valve.sonic_conductance']!r}: must be >= 0")
+    if not (0 <= p["valve.critical_pressure_ratio"] < 1):
+        raise ScenarioError(f"valve.critical_pressure_ratio = {p['valve.critical_pressure_ratio']!r}: "
+                            f"must be in [0, 1)")
+    if not p["valve.subsonic_index"] > 0:
+        raise ScenarioError(f"valve.subsonic_index = {p['valve.subsonic_index']!r}: must be > 0")
+    if flow_model == "iso6358" and not p["valve.laminar_ratio"] > p["valve.critical_pressure_ratio"]:
+        raise ScenarioError("valve.laminar_ratio must be > valve.critical_pressure_ratio with "
+                            "flow_model = \"iso6358\"")
 
     cmds: list[Command] = []
     raw_cmds = data.get("command", [])
@@ -323,7 +393,7 @@ def scenario_from_dict(data: dict, strict: bool = False) -> Scenario:
                 unknown(f"{where}: unknown key {k!r} (ignored)")
         cmds.append(cmd)
 
-    return Scenario(p, cmds, name, description, warnings)
+    return Scenario(p, cmds, name, description, warnings, level, flow_model)
 
 
 # ---------------------------------------------------------------------------
@@ -363,6 +433,25 @@ class Model:
         self.kG = (h ** 3 * math.pi * D / (24.0 * self.mu * R * T * ls)) if h > 0 else 0.0
         self.sqrtT = math.sqrt(T)
         self.RT = R * T
+        # ---- §13 / §14 (unused by the isothermal orifice level, whose code path is unchanged)
+        self.level = sc.level
+        self.flow_model = sc.flow_model
+        self.iso = sc.flow_model == "iso6358"
+        self.nstate = 6 if sc.level == "energy" else 4
+        self.alpha_in = p["thermodynamics.alpha_in"]
+        self.alpha_out = p["thermodynamics.alpha_out"]
+        self.alpha_v = p["thermodynamics.alpha_volume"]
+        self.hw = p["thermodynamics.heat_transfer_coefficient"]
+        self.Tw = p["thermodynamics.wall_temperature"]
+        self.T10 = p["initial.T1"]
+        self.T20 = p["initial.T2"]
+        self.Csonic = p["valve.sonic_conductance"]
+        self.b_iso = p["valve.critical_pressure_ratio"]
+        self.m_iso = p["valve.subsonic_index"]
+        self.phi_lam = self._phi_nolam(self.r_lam)
+        # leakage coefficient without the temperature: G = kG0 (p1^2 - p2^2) / T_up
+        self.kG0 = (h ** 3 * math.pi * D / (24.0 * self.mu * R * ls)) if h > 0 else 0.0
+        self.piD = math.pi * D
 
     # --- §2 -----------------------------------------------------------------
     def _cm_nolam(self, r: float) -> float:
@@ -391,7 +480,174 @@ class Model:
             return 0.0
         return -self.Cq * a * pd * self.Cm(pu / pd) / self.sqrtT
 
+    # --- §14 -----------------------------------------------------------------
+    def _phi_nolam(self, r: float) -> float:
+        b = self.b_iso
+        if r <= b:
+            return 1.0
+        z = (r - b) / (1.0 - b)
+        val = 1.0 - z * z
+        return val ** self.m_iso if val > 0 else 0.0
+
+    def phi(self, r: float) -> float:
+        """ISO 6358 flow function phi(r), r = p_low/p_high."""
+        b = self.b_iso
+        if r <= b:
+            return 1.0
+        if r <= self.r_lam:
+            z = (r - b) / (1.0 - b)
+            val = 1.0 - z * z
+            return val ** self.m_iso if val > 0 else 0.0
+        return self.phi_lam * (1.0 - r) / (1.0 - self.r_lam)
+
+    # --- §2 / §14 with upstream temperatures (polytropic / energy levels, ISO 6358) ---------
+    def q_path(self, pu: float, pd: float, s: float, Tu: float, Td: float) -> float:
+        """Signed mass flow u -> d through a valve path of opening fraction s (kg/s).
+
+        Tu / Td are the temperatures of the u / d nodes; the upstream one of the actual flow
+        direction is used (pu >= pd: Tu).  Orifice (§2): area a = a_max*s; ISO 6358 (§14):
+        conductance s*C."""
+        if s == 0.0:
+            return 0.0
+        if pu >= pd:
+            if pu <= 0.0:
+                return 0.0
+            ph, r, Tup, sgn = pu, pd / pu, Tu, 1.0
+        else:
+            if pd <= 0.0:
+                return 0.0
+            ph, r, Tup, sgn = pd, pu / pd, Td, -1.0
+        if self.iso:
+            return sgn * s * self.Csonic * RHO0 * ph * math.sqrt(T0_ISO / Tup) * self.phi(r)
+        return sgn * self.Cq * (self.a_max * s) * ph * self.Cm(r) / math.sqrt(Tup)
+
+    def leak_T(self, p1: float, p2: float, T1: float, T2: float) -> float:
+        """§5 leakage (1 -> 2 positive) with the upstream chamber's temperature in mu*R*T."""
+        if self.kG0 == 0.0:
+            return 0.0
+        Tup = T1 if p1 >= p2 else T2
+        return self.kG0 * (p1 * p1 - p2 * p2) / Tup
+
+    def chamber_flows(self, p1: float, p2: float, T1: float, T2: float, fr: tuple):
+        """Signed flows INTO each chamber with their upstream temperatures.
+
+        Returns ([(mdot, T_up), ...] for chamber 1, [...] for chamber 2); the three flows of a
+        chamber are: supply path, exhaust path, leakage.  Supply and exhaust nodes are at
+        gas.temperature; an outflow carries the chamber's own temperature; incoming leakage the
+        other chamber's.  At exactly zero flow the chamber's own temperature is reported (the
+        product mdot*T_up is 0 either way).  In the isothermal/polytropic levels call with
+        T1 = T2 = T."""
+        T = self.T
+        s_s1, s_e1, s_s2, s_e2 = fr
+        ps, pa = self.ps, self.pa
+        qs1 = self.q_path(ps, p1, s_s1, T, T1)      # supply -> 1
+        qe1 = self.q_path(p1, pa, s_e1, T1, T)      # 1 -> exhaust
+        qs2 = self.q_path(ps, p2, s_s2, T, T2)      # supply -> 2
+        qe2 = self.q_path(p2, pa, s_e2, T2, T)      # 2 -> exhaust
+        if self.level == "energy":
+            G = self.leak_T(p1, p2, T1, T2)          # 1 -> 2
+        else:
+            G = self.leak(p1, p2)
+        c1 = ((qs1, T if qs1 > 0.0 else T1),
+              (-qe1, T if qe1 < 0.0 else T1),
+              (-G, T2 if G < 0.0 else T1))
+        c2 = ((qs2, T if qs2 > 0.0 else T2),
+              (-qe2, T if qe2 < 0.0 else T2),
+              (G, T1 if G > 0.0 else T2))
+        return c1, c2
+
+    def mdots_general(self, y, fr: tuple) -> tuple[float, float]:
+        """Net mass flows into chamber 1 and 2 for any level / flow model (for tests)."""
+        T1, T2 = (y[4], y[5]) if self.level == "energy" else (self.T, self.T)
+        c1, c2 = self.chamber_flows(y[2], y[3], T1, T2, fr)
+        return sum(f for f, _ in c1), sum(f for f, _ in c2)
+
+    def wall_areas(self, x: float) -> tuple[float, float]:
+        A = self.A
+        return (2.0 * A + self.piD * (x + self.V01 / A),
+                2.0 * A + self.piD * (self.L - x + self.V02 / A))
+
+    def make_rhs_general(self, fr: tuple, mode: int):
+        """RHS for the polytropic and energy levels and for the ISO 6358 valve (§13, §14)."""
+        A, L, V01, V02, R, T, M = self.A, self.L, self.V01, self.V02, self.R, self.T, self.M
+        RT, g, Fload = self.RT, self.gamma, self.Fload
+        friction, flows = self.friction, self.chamber_flows
+        free = mode == FREE
+        level = self.level
+        ai, ao, av = self.alpha_in, self.alpha_out, self.alpha_v
+        hw, Tw = self.hw, self.Tw
+        wall_areas = self.wall_areas
+
+        def mech(x, v, p1, p2):
+            if free:
+                return v, ((p1 - p2) * A - friction(v) - Fload) / M, A * v
+            return 0.0, 0.0, 0.0        # at a stop: v = 0, so dV/dt = 0
+
+        if level == "energy":
+            def rhs(t, y):
+                x, v, p1, p2, T1, T2 = y[0], y[1], y[2], y[3], y[4], y[5]
+                dx, dv, dV1 = mech(x, v, p1, p2)
+                dV2 = -dV1
+                V1 = V01 + A * x
+                V2 = V02 + A * (L - x)
+                c1, c2 = flows(p1, p2, T1, T2, fr)
+                Aw1, Aw2 = wall_areas(x)
+                out = [dx, dv]
+                dT = []
+                for c, p, V, dV, Ti, Aw in ((c1, p1, V1, dV1, T1, Aw1), (c2, p2, V2, dV2, T2, Aw2)):
+                    H = sum(f * Tu for f, Tu in c)
+                    S = sum(f for f, _ in c)
+                    Q = hw * Aw * (Tw - Ti)
+                    dp = (g * R / V) * H + (g - 1.0) * Q / V - g * p * dV / V
+                    mi = p * V / (R * Ti)
+                    out.append(dp)
+                    dT.append(Ti * (dp / p + dV / V - S / mi))
+                return out + dT
+            return rhs
+
+        if level == "polytropic":
+            def rhs(t, y):
+                x, v, p1, p2 = y[0], y[1], y[2], y[3]
+                dx, dv, dV1 = mech(x, v, p1, p2)
+                V1 = V01 + A * x
+                V2 = V02 + A * (L - x)
+                c1, c2 = flows(p1, p2, T, T, fr)
+                out = [dx, dv]
+                for c, p, V, dV in ((c1, p1, V1, dV1), (c2, p2, V2, -dV1)):
+                    m_in = sum(f for f, _ in c if f > 0.0)
+                    m_out = -sum(f for f, _ in c if f < 0.0)
+                    out.append((RT / V) * (ai * m_in - ao * m_out) - av * p * dV / V)
+                return out
+            return rhs
+
+        # isothermal level with the ISO 6358 valve
+        def rhs(t, y):
+            x, v, p1, p2 = y[0], y[1], y[2], y[3]
+            dx, dv, dV1 = mech(x, v, p1, p2)
+            V1 = V01 + A * x
+            V2 = V02 + A * (L - x)
+            c1, c2 = flows(p1, p2, T, T, fr)
+            m1 = sum(f for f, _ in c1)
+            m2 = sum(f for f, _ in c2)
+            return [dx, dv, (RT * m1 - p1 * dV1) / V1, (RT * m2 + p2 * dV1) / V2]
+        return rhs
+
     # --- §3 -----------------------------------------------------------------
+    def fractions_for(self, cmd: Command, fr: tuple) -> tuple:
+        """Opening fractions s in [0, 1] of the paths (s1, e1, s2, e2): |u| or 1 for a port."""
+        s_s1, s_e1, s_s2, s_e2 = fr
+        if cmd.u is not None:
+            u = cmd.u
+            pos = u if u > 0.0 else 0.0
+            neg = -u if u < 0.0 else 0.0
+            return (pos, neg, neg, pos)
+        conn = {"supply": (1.0, 0.0), "exhaust": (0.0, 1.0), "closed": (0.0, 0.0)}
+        if cmd.port_1 is not None:
+            s_s1, s_e1 = conn[cmd.port_1]
+        if cmd.port_2 is not None:
+            s_s2, s_e2 = conn[cmd.port_2]
+        return (s_s1, s_e1, s_s2, s_e2)
+
     def areas_for(self, cmd: Command, areas: tuple) -> tuple:
         a_s1, a_e1, a_s2, a_e2 = areas
         am = self.a_max
@@ -478,7 +734,11 @@ def simulate(sc: Scenario, method: str = "LSODA", rtol: float = 1e-10,
     m = Model(sc)
     if atol_scale is None:
         atol_scale = rtol
-    atol = atol_scale * np.array([m.L, 1.0, m.ps, m.ps])
+    if m.nstate == 4:
+        atol = atol_scale * np.array([m.L, 1.0, m.ps, m.ps])
+    else:
+        atol = atol_scale * np.array([m.L, 1.0, m.ps, m.ps, m.T, m.T])
+    general = not (m.level == "isothermal" and m.flow_model == "orifice")
     dt = sc["simulation.output_interval"]
     n_out = int(round(sc["simulation.duration"] / dt))
     if t_end is None:
@@ -488,10 +748,13 @@ def simulate(sc: Scenario, method: str = "LSODA", rtol: float = 1e-10,
     fired = [False] * len(cmds)
     events: list[tuple[float, str]] = []
     areas = (0.0, 0.0, 0.0, 0.0)   # closed before the first command
+    fr = (0.0, 0.0, 0.0, 0.0)      # opening fractions of the four paths (§14 s)
     A, L, FC = m.A, m.L, m.FC
 
-    y = np.array([sc["initial.position"], sc["initial.velocity"],
-                  sc["initial.p1"], sc["initial.p2"]], dtype=float)
+    y0 = [sc["initial.position"], sc["initial.velocity"], sc["initial.p1"], sc["initial.p2"]]
+    if m.nstate == 6:
+        y0 += [sc["initial.T1"], sc["initial.T2"]]
+    y = np.array(y0, dtype=float)
     t = 0.0
 
     def enter_stop(which: int, y: np.ndarray, t: float, why: str) -> int:
@@ -521,7 +784,7 @@ def simulate(sc: Scenario, method: str = "LSODA", rtol: float = 1e-10,
         events.append((0.0, f"t=0: free (F_net={fn0:.6g})"))
 
     def fire_commands(t: float, y: np.ndarray, forced: set[int]):
-        nonlocal areas
+        nonlocal areas, fr
         for c in cmds:
             if fired[c.index]:
                 continue
@@ -536,7 +799,13 @@ def simulate(sc: Scenario, method: str = "LSODA", rtol: float = 1e-10,
             if ok:
                 fired[c.index] = True
                 areas = m.areas_for(c, areas)
-                events.append((t, f"command {c.describe()} fired; areas={tuple(f'{a:.3g}' for a in areas)}"))
+                fr = m.fractions_for(c, fr)
+                if m.iso:
+                    events.append((t, f"command {c.describe()} fired; "
+                                      f"fractions={tuple(f'{s:.3g}' for s in fr)}"))
+                else:
+                    events.append((t, f"command {c.describe()} fired; "
+                                      f"areas={tuple(f'{a:.3g}' for a in areas)}"))
 
     segments: list[Segment] = []
     nfev = 0
@@ -576,7 +845,8 @@ def simulate(sc: Scenario, method: str = "LSODA", rtol: float = 1e-10,
             evs.append(_event(lambda tt, yy: (yy[2] - yy[3]) * A - m.Fload + FC, -1.0))
             kinds.append(("release", RIGHT))
 
-        sol = solve_ivp(m.make_rhs(areas, mode), (t, t_next), y, method=method, rtol=rtol,
+        rhs = m.make_rhs_general(fr, mode) if general else m.make_rhs(areas, mode)
+        sol = solve_ivp(rhs, (t, t_next), y, method=method, rtol=rtol,
                         atol=atol, dense_output=True, events=evs, max_step=max_step)
         nfev += sol.nfev
         if sol.status < 0:
@@ -616,8 +886,8 @@ def sample(res: Result, times: np.ndarray) -> np.ndarray:
     segs = res.segments
     starts = np.array([s.t0 for s in segs])
     idx = np.clip(np.searchsorted(starts, times, side="right") - 1, 0, len(segs) - 1)
-    out = np.empty((len(times), 4))
     m = res.model
+    out = np.empty((len(times), m.nstate))
     for i in np.unique(idx):
         sel = idx == i
         s = segs[i]
@@ -638,39 +908,53 @@ def output_times(sc: Scenario) -> np.ndarray:
 
 
 def run(sc: Scenario, **kw) -> tuple[np.ndarray, Result]:
-    """Simulate and return (table with columns t,x,v,p1,p2,force, result)."""
+    """Simulate and return (table with columns t,x,v,p1,p2,force[,T1,T2], result)."""
     res = simulate(sc, **kw)
     tk = output_times(sc)
     Y = sample(res, tk)
     force = (Y[:, 2] - Y[:, 3]) * res.model.A
-    return np.column_stack([tk, Y, force]), res
+    cols = [tk, Y[:, :4], force]
+    if Y.shape[1] > 4:
+        cols.append(Y[:, 4:6])      # energy level: T1, T2 after the first six (§13)
+    return np.column_stack(cols), res
+
+
+def csv_header(table: np.ndarray) -> str:
+    return "t,x,v,p1,p2,force" + (",T1,T2" if table.shape[1] == 8 else "")
 
 
 def write_csv(path: str, table: np.ndarray) -> None:
-    np.savetxt(path, table, delimiter=",", header="t,x,v,p1,p2,force", comments="", fmt="%.15g")
+    np.savetxt(path, table, delimiter=",", header=csv_header(table), comments="", fmt="%.15g")
 
 
 def summary(table: np.ndarray, res: Result) -> str:
     lines = [f"{t:.9f}  {msg}" for t, msg in res.events]
-    t, x, v, p1, p2, F = table.T
+    t, x, v, p1, p2, F = table.T[:6]
     iv = int(np.argmax(np.abs(v)))
     lines.append(f"max |v| = {abs(v[iv]):.6g} m/s at t = {t[iv]:.6g} s (v = {v[iv]:.6g})")
     lines.append(f"final: t = {t[-1]:.6g} x = {x[-1]:.6g} v = {v[-1]:.6g} p1 = {p1[-1]:.6g} "
                  f"p2 = {p2[-1]:.6g} force = {F[-1]:.6g}")
+    if table.shape[1] == 8:
+        T1, T2 = table[:, 6], table[:, 7]
+        lines.append(f"T1: final {T1[-1]:.6g} K, min {T1.min():.6g}, max {T1.max():.6g}; "
+                     f"T2: final {T2[-1]:.6g} K, min {T2.min():.6g}, max {T2.max():.6g}")
+    lines.append(f"level = {res.model.level}, flow model = {res.model.flow_model}")
     lines.append(f"segments = {len(res.segments)}, nfev = {res.nfev}")
     return "\n".join(lines)
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(
-        description="Independent SciPy reference implementation of MODEL.md (isothermal level).",
+        description="Independent SciPy reference implementation of MODEL.md §1-14 "
+                    "(isothermal / polytropic / energy levels; orifice / ISO 6358 valve).",
         epilog="--time N runs the simulation (integration + dense-output sampling, no file "
                "writing) N times and prints the median seconds per run. Unless --method/--rtol/"
                "--atol-scale are given, --time uses LSODA with rtol=1e-6 and atol = 1e-6 * "
                "(stroke, 1 m/s, supply pressure, supply pressure). Without --time the defaults "
-               "are LSODA, rtol=1e-10, atol = 1e-10 * (stroke, 1 m/s, p_s, p_s).")
+               "are LSODA, rtol=1e-10, atol = 1e-10 * (stroke, 1 m/s, p_s, p_s). At the energy "
+               "level the atol vector adds gas.temperature * SCALE for T1, T2.")
     ap.add_argument("scenario")
-    ap.add_argument("--out", help="CSV output file (t,x,v,p1,p2,force)")
+    ap.add_argument("--out", help="CSV output file (t,x,v,p1,p2,force[,T1,T2])")
     ap.add_argument("--method", default=None, help="solve_ivp method (default LSODA; also Radau, BDF)")
     ap.add_argument("--rtol", type=float, default=None, help="relative tolerance (default 1e-10; 1e-6 with --time)")
     ap.add_argument("--atol-scale", type=float, default=None,

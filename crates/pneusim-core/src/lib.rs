@@ -13,6 +13,7 @@ pub struct ReadmeDoctests;
 pub mod bench;
 pub mod error;
 pub mod gas;
+pub mod iso6358;
 pub mod model;
 pub mod orifice;
 pub mod parameters;

@@ -5,8 +5,9 @@
 //! dx/dt = dv/dt = 0 is data here ([`Mode`]); its events are handled by the driver
 //! ([`crate::simulation`]).
 
+use crate::iso6358::Iso6358Law;
 use crate::orifice::OrificeLaw;
-use crate::params::ActuatorParams;
+use crate::params::{ActuatorParams, FlowModel, ThermodynamicModel};
 use crate::valve::Openings;
 
 /// Named state of the isothermal level.
@@ -63,13 +64,73 @@ pub struct ChamberFlows {
     pub leakage: f64,
 }
 
+/// The flow law of the valve paths.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum FlowLaw {
+    /// Orifice law with geometric area a = s·a_max (MODEL.md §2).
+    Orifice { law: OrificeLaw, max_area: f64 },
+    /// ISO 6358 with sonic conductance s·C (MODEL.md §14).
+    Iso6358(Iso6358Law),
+}
+
+impl FlowLaw {
+    /// Signed mass flow from u to d through a path of opening fraction `opening` ∈ [0, 1],
+    /// upstream temperature `temperature` [K].
+    #[inline]
+    pub fn mass_flow(&self, p_up: f64, p_down: f64, opening: f64, temperature: f64) -> f64 {
+        if opening == 0.0 {
+            return 0.0;
+        }
+        match self {
+            FlowLaw::Orifice { law, max_area } => {
+                law.mass_flow(p_up, p_down, opening * max_area, temperature)
+            }
+            FlowLaw::Iso6358(law) => law.mass_flow(p_up, p_down, opening, temperature),
+        }
+    }
+}
+
+/// The signed flows into one chamber [kg/s], positive into it (MODEL.md §13).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ChamberInflows {
+    /// From the supply through the valve.
+    pub supply: f64,
+    /// From the exhaust through the valve (negative while the chamber exhausts).
+    pub exhaust: f64,
+    /// From the other chamber across the piston.
+    pub leakage: f64,
+}
+
+impl ChamberInflows {
+    /// Net flow into the chamber.
+    #[inline]
+    pub fn net(&self) -> f64 {
+        self.supply + self.exhaust + self.leakage
+    }
+
+    /// (ṁ_in, ṁ_out): the sum of the positive flows and the sum of the outflows (> 0).
+    #[inline]
+    pub fn split(&self) -> (f64, f64) {
+        let mut inflow = 0.0;
+        let mut outflow = 0.0;
+        for q in [self.supply, self.exhaust, self.leakage] {
+            if q > 0.0 {
+                inflow += q;
+            } else {
+                outflow -= q;
+            }
+        }
+        (inflow, outflow)
+    }
+}
+
 /// The actuator's equations, with every constant they need precomputed from
 /// [`ActuatorParams`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct Actuator {
     pub params: ActuatorParams,
-    /// Orifice law of the valve paths.
-    pub orifice: OrificeLaw,
+    /// Flow law of the valve paths.
+    pub flow: FlowLaw,
     /// Piston area, A [m²].
     pub area: f64,
     /// R·T [J/kg].
@@ -88,13 +149,20 @@ impl Actuator {
         let leak = &params.leakage;
         let leakage_coefficient = leak.gap.powi(3) * std::f64::consts::PI * cyl.bore
             / (24.0 * gas.viscosity * rt * leak.seal_length);
-        Actuator {
-            params: *params,
-            orifice: OrificeLaw::new(gas, params.valve.discharge_coefficient, params.valve.laminar_ratio),
-            area: cyl.area(),
-            rt,
-            leakage_coefficient,
-        }
+        let valve = &params.valve;
+        let flow = match valve.flow_model {
+            FlowModel::Orifice => FlowLaw::Orifice {
+                law: OrificeLaw::new(gas, valve.discharge_coefficient, valve.laminar_ratio),
+                max_area: valve.max_area,
+            },
+            FlowModel::Iso6358 => FlowLaw::Iso6358(Iso6358Law::new(
+                valve.sonic_conductance,
+                valve.critical_pressure_ratio,
+                valve.subsonic_index,
+                valve.laminar_ratio,
+            )),
+        };
+        Actuator { params: *params, flow, area: cyl.area(), rt, leakage_coefficient }
     }
 
     /// Chamber volumes V1 = V01 + A·x, V2 = V02 + A·(L − x) [m³].
@@ -139,32 +207,48 @@ impl Actuator {
         self.leakage_coefficient * (p1 * p1 - p2 * p2)
     }
 
+    /// The signed flows into each chamber for valve openings `o` (MODEL.md §4, §13):
+    /// q(ps, p_i, a_s,i) from the supply, −q(p_i, pa, a_e,i) from the exhaust, ∓G across the
+    /// piston. All at the gas temperature T (isothermal and polytropic levels).
+    #[inline]
+    pub fn inflows(&self, p1: f64, p2: f64, o: &Openings) -> (ChamberInflows, ChamberInflows) {
+        let t = self.params.gas.temperature;
+        let (ps, pa) = (self.params.sources.supply_pressure, self.params.sources.exhaust_pressure);
+        let g = self.leakage(p1, p2);
+        (
+            ChamberInflows {
+                supply: self.flow.mass_flow(ps, p1, o.supply_1, t),
+                exhaust: -self.flow.mass_flow(p1, pa, o.exhaust_1, t),
+                leakage: -g,
+            },
+            ChamberInflows {
+                supply: self.flow.mass_flow(ps, p2, o.supply_2, t),
+                exhaust: -self.flow.mass_flow(p2, pa, o.exhaust_2, t),
+                leakage: g,
+            },
+        )
+    }
+
     /// Net mass flows into the chambers for valve openings `o` (MODEL.md §4):
     /// ṁ1 = q(ps, p1, a_s1) − q(p1, pa, a_e1) − G, ṁ2 = q(ps, p2, a_s2) − q(p2, pa, a_e2) + G.
     #[inline]
     pub fn chamber_flows(&self, p1: f64, p2: f64, o: &Openings) -> ChamberFlows {
-        let a = self.params.valve.max_area;
-        let t = self.params.gas.temperature;
-        let (ps, pa) = (self.params.sources.supply_pressure, self.params.sources.exhaust_pressure);
-        let q = |pu, pd, s: f64| if s == 0.0 { 0.0 } else { self.orifice.mass_flow(pu, pd, s * a, t) };
-        let g = self.leakage(p1, p2);
-        ChamberFlows {
-            chamber_1: q(ps, p1, o.supply_1) - q(p1, pa, o.exhaust_1) - g,
-            chamber_2: q(ps, p2, o.supply_2) - q(p2, pa, o.exhaust_2) + g,
-            leakage: g,
-        }
+        let (in1, in2) = self.inflows(p1, p2, o);
+        ChamberFlows { chamber_1: in1.net(), chamber_2: in2.net(), leakage: in2.leakage }
     }
 
-    /// dy/dt of the isothermal level in `mode` with valve openings `o`:
+    /// dy/dt in `mode` with valve openings `o`. Isothermal level (MODEL.md §4):
     ///
     /// ```text
     /// dp1/dt = (R·T·ṁ1 − p1·A·v)/V1      dp2/dt = (R·T·ṁ2 + p2·A·v)/V2
     /// dx/dt = v,  M·dv/dt = F_c − F_f(v) − F_load      (free)
     /// dx/dt = dv/dt = 0, v = 0 in the pressure equations  (at a stop)
     /// ```
+    ///
+    /// Polytropic level (MODEL.md §13, Richer & Hurmuzlu 2000):
+    /// dp_i/dt = (R·T/V_i)·(α_in·ṁ_in,i − α_out·ṁ_out,i) − α_v·p_i·(dV_i/dt)/V_i.
     #[inline]
     pub fn derivatives(&self, s: &State, o: &Openings, mode: Mode) -> State {
-        let flows = self.chamber_flows(s.p1, s.p2, o);
         let (v1, v2) = self.volumes(s.x);
         let (dx, dv, v) = match mode {
             Mode::Free => {
@@ -174,12 +258,33 @@ impl Actuator {
             Mode::AtLeftStop | Mode::AtRightStop => (0.0, 0.0, 0.0),
         };
         let av = self.area * v;
-        State {
-            x: dx,
-            v: dv,
-            p1: (self.rt * flows.chamber_1 - s.p1 * av) / v1,
-            p2: (self.rt * flows.chamber_2 + s.p2 * av) / v2,
-        }
+        let (dp1, dp2) = match self.params.thermodynamics.model {
+            ThermodynamicModel::Isothermal => {
+                let flows = self.chamber_flows(s.p1, s.p2, o);
+                ((self.rt * flows.chamber_1 - s.p1 * av) / v1, (self.rt * flows.chamber_2 + s.p2 * av) / v2)
+            }
+            ThermodynamicModel::Polytropic => {
+                let th = &self.params.thermodynamics;
+                let (in1, in2) = self.inflows(s.p1, s.p2, o);
+                let net = |f: &ChamberInflows| {
+                    let (i, out) = f.split();
+                    th.alpha_in * i - th.alpha_out * out
+                };
+                // dV1/dt = A·v, dV2/dt = −A·v
+                (
+                    (self.rt * net(&in1) - th.alpha_volume * s.p1 * av) / v1,
+                    (self.rt * net(&in2) + th.alpha_volume * s.p2 * av) / v2,
+                )
+            }
+        };
+        State { x: dx, v: dv, p1: dp1, p2: dp2 }
+    }
+
+    /// Whether [`Actuator::jacobian`] is exact for this actuator (isothermal level with the
+    /// orifice law); otherwise the solver uses finite differences.
+    pub fn has_analytic_jacobian(&self) -> bool {
+        self.params.thermodynamics.model == ThermodynamicModel::Isothermal
+            && matches!(self.flow, FlowLaw::Orifice { .. })
     }
 
     /// Analytic Jacobian ∂f/∂y of [`Actuator::derivatives`], y = (x, v, p1, p2), with
@@ -193,16 +298,17 @@ impl Actuator {
     /// ```
     ///
     /// At a stop v is 0 in the pressure equations, so the x and v columns vanish.
+    ///
+    /// Only for the isothermal level with the orifice law ([`Actuator::has_analytic_jacobian`]);
+    /// NaN otherwise.
     pub fn jacobian(&self, s: &State, o: &Openings, mode: Mode, f: &State) -> [[f64; 4]; 4] {
-        let a_max = self.params.valve.max_area;
+        let FlowLaw::Orifice { law, max_area } = &self.flow else {
+            return [[f64::NAN; 4]; 4];
+        };
         let t = self.params.gas.temperature;
         let (ps, pa) = (self.params.sources.supply_pressure, self.params.sources.exhaust_pressure);
         let q = |pu, pd, s: f64| {
-            if s == 0.0 {
-                (0.0, 0.0, 0.0)
-            } else {
-                self.orifice.mass_flow_with_partials(pu, pd, s * a_max, t)
-            }
+            if s == 0.0 { (0.0, 0.0, 0.0) } else { law.mass_flow_with_partials(pu, pd, s * max_area, t) }
         };
         let (_, _, ds1) = q(ps, s.p1, o.supply_1);
         let (_, de1, _) = q(s.p1, pa, o.exhaust_1);

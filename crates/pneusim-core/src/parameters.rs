@@ -4,7 +4,7 @@
 //! scenario reference, so they cannot drift apart.
 
 use crate::error::InvalidParameter;
-use crate::params::Scenario;
+use crate::params::{FlowModel, Method, Scenario, ThermodynamicModel};
 
 /// The physical quantity of a parameter, which fixes its SI unit and the unit strings a
 /// scenario file may use for it.
@@ -25,10 +25,30 @@ pub enum Quantity {
     GasConstant,
     /// Dynamic viscosity.
     Viscosity,
+    /// ISO 6358 sonic conductance.
+    SonicConductance,
     Dimensionless,
 }
 
 impl Quantity {
+    /// Every quantity.
+    pub const ALL: [Quantity; 14] = [
+        Quantity::Pressure,
+        Quantity::Length,
+        Quantity::Area,
+        Quantity::Volume,
+        Quantity::Mass,
+        Quantity::Time,
+        Quantity::Force,
+        Quantity::Velocity,
+        Quantity::Damping,
+        Quantity::Temperature,
+        Quantity::GasConstant,
+        Quantity::Viscosity,
+        Quantity::SonicConductance,
+        Quantity::Dimensionless,
+    ];
+
     /// The SI unit every value of this quantity is stored in.
     pub fn si_unit(self) -> &'static str {
         match self {
@@ -44,6 +64,7 @@ impl Quantity {
             Quantity::Temperature => "K",
             Quantity::GasConstant => "J/(kg·K)",
             Quantity::Viscosity => "Pa·s",
+            Quantity::SonicConductance => "m³/(s·Pa)",
             Quantity::Dimensionless => "–",
         }
     }
@@ -202,6 +223,13 @@ pub static PARAMETERS: &[ParamSpec] = &[
     param!("valve"."laminar_ratio", Dimensionless, 0.999, Range::open(0.0, 1.0),
         "Pressure ratio r_lam above which the orifice flow is linear in Δp (must exceed b)",
         params.valve.laminar_ratio),
+    param!("valve"."sonic_conductance", SonicConductance, 1.38e-8, Range::NON_NEGATIVE,
+        "ISO 6358 sonic conductance C of one fully open path (flow_model = \"iso6358\")",
+        params.valve.sonic_conductance),
+    param!("valve"."critical_pressure_ratio", Dimensionless, 0.3, Range::closed(0.0, 0.999),
+        "ISO 6358 critical pressure ratio b (flow_model = \"iso6358\")", params.valve.critical_pressure_ratio),
+    param!("valve"."subsonic_index", Dimensionless, 0.5, Range::open_closed(0.0, 2.0),
+        "ISO 6358 subsonic index m (flow_model = \"iso6358\")", params.valve.subsonic_index),
     param!("cylinder"."bore", Length, 25e-3, Range::POSITIVE,
         "Piston diameter D", params.cylinder.bore),
     param!("cylinder"."stroke", Length, 0.3, Range::POSITIVE,
@@ -225,6 +253,13 @@ pub static PARAMETERS: &[ParamSpec] = &[
         "Radial gap h of the piston leakage path (0 = no leakage)", params.leakage.gap),
     param!("leakage"."seal_length", Length, 5e-3, Range::POSITIVE,
         "Axial length l_s of the leakage gap", params.leakage.seal_length),
+    param!("thermodynamics"."alpha_in", Dimensionless, 1.4, Range::open_closed(0.0, 2.0),
+        "Polytropic exponent α_in of inflow (model = \"polytropic\")", params.thermodynamics.alpha_in),
+    param!("thermodynamics"."alpha_out", Dimensionless, 1.0, Range::open_closed(0.0, 2.0),
+        "Polytropic exponent α_out of outflow (model = \"polytropic\")", params.thermodynamics.alpha_out),
+    param!("thermodynamics"."alpha_volume", Dimensionless, 1.2, Range::open_closed(0.0, 2.0),
+        "Polytropic exponent α_v of volume change (model = \"polytropic\")",
+        params.thermodynamics.alpha_volume),
     param!("initial"."position", Length, 0.0, Range::NON_NEGATIVE,
         "Initial piston position x(0), in [0, stroke]", initial.position),
     param!("initial"."velocity", Velocity, 0.0, Range::ANY,
@@ -243,6 +278,62 @@ pub static PARAMETERS: &[ParamSpec] = &[
         "Absolute tolerance, as a fraction of each state's scale (stroke, 1 m/s, supply pressure)",
         simulation.atol),
 ];
+
+/// Metadata of a parameter that is one of a list of names.
+#[derive(Debug, Clone, Copy)]
+pub struct ChoiceSpec {
+    /// Section of the scenario file.
+    pub section: &'static str,
+    /// Key within the section.
+    pub key: &'static str,
+    /// Allowed names; the first is the default.
+    pub names: &'static [&'static str],
+    /// One-line description.
+    pub description: &'static str,
+    /// Index into `names` of the value in a [`Scenario`].
+    pub get: fn(&Scenario) -> usize,
+    pub set: fn(&mut Scenario, usize),
+}
+
+impl ChoiceSpec {
+    /// "section.key".
+    pub fn path(&self) -> String {
+        format!("{}.{}", self.section, self.key)
+    }
+}
+
+/// Every choice parameter of a scenario.
+pub static CHOICES: &[ChoiceSpec] = &[
+    ChoiceSpec {
+        section: "thermodynamics",
+        key: "model",
+        names: ThermodynamicModel::NAMES,
+        description: "Thermodynamic level of the chambers",
+        get: |s| s.params.thermodynamics.model.index(),
+        set: |s, i| s.params.thermodynamics.model = ThermodynamicModel::from_index(i),
+    },
+    ChoiceSpec {
+        section: "valve",
+        key: "flow_model",
+        names: FlowModel::NAMES,
+        description: "Flow law of the valve paths: orifice (Cq, area) or ISO 6358 (C, b, m)",
+        get: |s| s.params.valve.flow_model.index(),
+        set: |s, i| s.params.valve.flow_model = FlowModel::from_index(i),
+    },
+    ChoiceSpec {
+        section: "simulation",
+        key: "method",
+        names: Method::NAMES,
+        description: "Integration method",
+        get: |s| s.simulation.method.index(),
+        set: |s, i| s.simulation.method = Method::from_index(i),
+    },
+];
+
+/// Looks a choice parameter up by section and key.
+pub fn find_choice(section: &str, key: &str) -> Option<&'static ChoiceSpec> {
+    CHOICES.iter().find(|c| c.section == section && c.key == key)
+}
 
 /// Largest number of output samples a scenario may ask for (guards against a typo such as
 /// `output_interval = "1 ns"` filling the disk).
@@ -291,7 +382,7 @@ impl Scenario {
             });
         }
         let gas = &self.params.gas;
-        if gas.heat_capacity_ratio > 1.0 {
+        if self.params.valve.flow_model == FlowModel::Orifice && gas.heat_capacity_ratio > 1.0 {
             let b = crate::gas::FlowConstants::new(gas).critical_ratio;
             let r_lam = self.params.valve.laminar_ratio;
             if r_lam <= b {
@@ -301,6 +392,17 @@ impl Scenario {
                     allowed: format!("a ratio in ({b:.6}, 1): above the critical ratio b"),
                 });
             }
+        }
+        let valve = &self.params.valve;
+        if valve.flow_model == FlowModel::Iso6358 && valve.laminar_ratio <= valve.critical_pressure_ratio {
+            errors.push(InvalidParameter {
+                key: "valve.laminar_ratio".into(),
+                value: valve.laminar_ratio.to_string(),
+                allowed: format!(
+                    "a ratio in ({}, 1): above valve.critical_pressure_ratio",
+                    short_number(valve.critical_pressure_ratio)
+                ),
+            });
         }
         for (i, c) in self.commands.iter().enumerate() {
             let n = i + 1;

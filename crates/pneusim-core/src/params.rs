@@ -28,15 +28,23 @@ pub struct Sources {
     pub exhaust_pressure: f64,
 }
 
-/// Ideal proportional 5/3 valve (MODEL.md §3).
+/// Ideal proportional 5/3 valve (MODEL.md §3, §14).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ValveParams {
+    /// Flow law of the four paths.
+    pub flow_model: FlowModel,
     /// Geometric area of one fully open path, a_max [m²].
     pub max_area: f64,
     /// Discharge coefficient, Cq [–].
     pub discharge_coefficient: f64,
     /// Pressure ratio above which the orifice law is linearised (laminar branch), r_lam [–].
     pub laminar_ratio: f64,
+    /// ISO 6358 sonic conductance of one fully open path, C [m³/(s·Pa)].
+    pub sonic_conductance: f64,
+    /// ISO 6358 critical pressure ratio, b [–].
+    pub critical_pressure_ratio: f64,
+    /// ISO 6358 subsonic index, m [–].
+    pub subsonic_index: f64,
 }
 
 /// Symmetric rodless double-acting cylinder.
@@ -92,6 +100,7 @@ pub struct ActuatorParams {
     pub cylinder: Cylinder,
     pub load: Load,
     pub leakage: Leakage,
+    pub thermodynamics: Thermodynamics,
 }
 
 /// Initial state of a scenario.
@@ -107,22 +116,79 @@ pub struct Initial {
     pub p2: f64,
 }
 
-/// Integration method.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum Method {
-    /// Rosenbrock method RODAS4 (Hairer & Wanner), L-stable, for the stiff phases.
-    #[default]
-    Rodas4,
+/// Defines a fieldless enum whose variants have scenario-file names, for the choice keys of
+/// [`crate::parameters::CHOICES`].
+macro_rules! choice_enum {
+    ($(#[$meta:meta])* $name:ident { $($(#[$vmeta:meta])* $variant:ident = $text:literal,)+ }) => {
+        $(#[$meta])*
+        #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+        pub enum $name {
+            #[default]
+            $($(#[$vmeta])* $variant,)+
+        }
+
+        impl $name {
+            /// Every variant, with its scenario-file name.
+            pub const ALL: &'static [($name, &'static str)] = &[$(($name::$variant, $text)),+];
+            /// The scenario-file names, in variant order.
+            pub const NAMES: &'static [&'static str] = &[$($text),+];
+
+            /// The name used in scenario files.
+            pub fn name(self) -> &'static str {
+                Self::NAMES[self.index()]
+            }
+
+            /// Position in [`Self::ALL`].
+            pub fn index(self) -> usize {
+                Self::ALL.iter().position(|(v, _)| *v == self).unwrap_or(0)
+            }
+
+            /// The variant at position `i` of [`Self::ALL`] (the default if out of range).
+            pub fn from_index(i: usize) -> Self {
+                Self::ALL.get(i).map(|(v, _)| *v).unwrap_or_default()
+            }
+        }
+    };
 }
 
-impl Method {
-    /// Every method, with its scenario-file name.
-    pub const ALL: [(Method, &'static str); 1] = [(Method::Rodas4, "rodas4")];
-
-    /// The name used in scenario files.
-    pub fn name(self) -> &'static str {
-        Self::ALL.iter().find(|(m, _)| *m == self).map(|(_, n)| *n).unwrap_or("?")
+choice_enum! {
+    /// Integration method.
+    Method {
+        /// Rosenbrock method RODAS4 (Hairer & Wanner), L-stable, for the stiff phases.
+        Rodas4 = "rodas4",
     }
+}
+
+choice_enum! {
+    /// Thermodynamic level of the chambers (MODEL.md §4, §13).
+    ThermodynamicModel {
+        /// Chamber temperature fixed at T (the paper's model).
+        Isothermal = "isothermal",
+        /// Polytropic exponents for inflow, outflow and volume change (Richer & Hurmuzlu 2000).
+        Polytropic = "polytropic",
+    }
+}
+
+choice_enum! {
+    /// Flow law of the valve paths (MODEL.md §2, §14).
+    FlowModel {
+        /// Orifice law with discharge coefficient and geometric area (the paper's eq. 2–3).
+        Orifice = "orifice",
+        /// ISO 6358 sonic conductance C, critical pressure ratio b and subsonic index m.
+        Iso6358 = "iso6358",
+    }
+}
+
+/// Thermodynamic level and its coefficients (MODEL.md §13).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Thermodynamics {
+    pub model: ThermodynamicModel,
+    /// Polytropic exponent of inflow, α_in [–].
+    pub alpha_in: f64,
+    /// Polytropic exponent of outflow, α_out [–].
+    pub alpha_out: f64,
+    /// Polytropic exponent of volume change, α_v [–].
+    pub alpha_volume: f64,
 }
 
 /// Run settings of a scenario.
@@ -182,7 +248,15 @@ impl Default for Scenario {
             params: ActuatorParams {
                 gas: Gas { gas_constant: 0.0, heat_capacity_ratio: 0.0, temperature: 0.0, viscosity: 0.0 },
                 sources: Sources { supply_pressure: 0.0, exhaust_pressure: 0.0 },
-                valve: ValveParams { max_area: 0.0, discharge_coefficient: 0.0, laminar_ratio: 0.0 },
+                valve: ValveParams {
+                    flow_model: FlowModel::default(),
+                    max_area: 0.0,
+                    discharge_coefficient: 0.0,
+                    laminar_ratio: 0.0,
+                    sonic_conductance: 0.0,
+                    critical_pressure_ratio: 0.0,
+                    subsonic_index: 0.0,
+                },
                 cylinder: Cylinder { bore: 0.0, stroke: 0.0, dead_volume_1: 0.0, dead_volume_2: 0.0 },
                 load: Load {
                     mass: 0.0,
@@ -192,6 +266,12 @@ impl Default for Scenario {
                     force: 0.0,
                 },
                 leakage: Leakage { gap: 0.0, seal_length: 0.0 },
+                thermodynamics: Thermodynamics {
+                    model: ThermodynamicModel::default(),
+                    alpha_in: 0.0,
+                    alpha_out: 0.0,
+                    alpha_volume: 0.0,
+                },
             },
             initial: Initial { position: 0.0, velocity: 0.0, p1: 0.0, p2: 0.0 },
             simulation: SimulationSettings {

@@ -40,8 +40,18 @@ impl OdeSystem<4> for Phase<'_> {
     }
 
     #[inline]
-    fn jacobian(&self, _t: f64, y: &[f64; 4], f: &[f64; 4]) -> [[f64; 4]; 4] {
-        self.actuator.jacobian(&State::from_array(y), &self.openings, self.mode, &State::from_array(f))
+    fn jacobian(&self, t: f64, y: &[f64; 4], f: &[f64; 4]) -> [[f64; 4]; 4] {
+        if self.actuator.has_analytic_jacobian() {
+            self.actuator.jacobian(&State::from_array(y), &self.openings, self.mode, &State::from_array(f))
+        } else {
+            pneusim_ode::finite_difference_jacobian_scaled(
+                self,
+                t,
+                y,
+                f,
+                &self.actuator.state_scales().map(|s| 1e-6 * s),
+            )
+        }
     }
 }
 

@@ -1,8 +1,7 @@
 //! The scenario-file reference (every key with unit, default, range, unit strings and
 //! description) as Markdown, generated from the core's parameter table for the README.
 
-use pneusim_core::parameters::{PARAMETERS, Quantity};
-use pneusim_core::params::Method;
+use pneusim_core::parameters::{CHOICES, PARAMETERS, Quantity};
 use pneusim_core::valve::PortConnection;
 
 use crate::scenario::tick_list;
@@ -37,7 +36,20 @@ Every key is optional; a file states only what differs from the defaults.\n\n";
     out += "|---|---|---|---|---|---|\n";
     out += "| `name` | – | file stem | a string | – | Short name of the scenario |\n";
     out += "| `description` | – | empty | a string | – | Free text |\n";
+    let mut section = "";
     for p in PARAMETERS {
+        if p.section != section {
+            section = p.section;
+            for c in CHOICES.iter().filter(|c| c.section == section) {
+                out += &format!(
+                    "| `{}` | – | `\"{}\"` | one of {} | – | {} |\n",
+                    c.path(),
+                    c.names[0],
+                    quoted(c.names.iter().copied()),
+                    c.description
+                );
+            }
+        }
         let unit = unit_cell(p.quantity);
         out += &format!(
             "| `{}` | {} | {} | {} | {} | {} |\n",
@@ -48,13 +60,6 @@ Every key is optional; a file states only what differs from the defaults.\n\n";
             spellings_cell(p.quantity, p.section == "exhaust"),
             p.description
         );
-        if p.section == "simulation" && p.key == "atol" {
-            out += &format!(
-                "| `simulation.method` | – | `\"{}\"` | one of {} | – | Integration method |\n",
-                Method::default().name(),
-                quoted(Method::ALL.iter().map(|(_, n)| *n))
-            );
-        }
     }
     out += "\nEach `[[command]]` entry holds exactly one trigger (`t`, `when_position_above`, \
 `when_position_below`) and either `u` or one or both of `port_1`, `port_2`. Commands fire once, \
@@ -140,7 +145,7 @@ mod tests {
             readme[from..to].trim_matches('\n'),
             expected.trim_matches('\n'),
             "README scenario reference is stale; replace the text between the markers with \
-             the output of `pneusim reference`"
+             the output of `pneusim reference` (tools/update-readme-reference.sh)"
         );
     }
 }

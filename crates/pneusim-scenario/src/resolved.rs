@@ -1,8 +1,8 @@
 //! The parameters a scenario resolves to, for `pneusim check`: every value with its unit, its
 //! default and whether the file changed it, then the commands in words.
 
-use pneusim_core::parameters::{PARAMETERS, Quantity};
-use pneusim_core::params::{Command, Method, Scenario, Trigger};
+use pneusim_core::parameters::{CHOICES, PARAMETERS, Quantity};
+use pneusim_core::params::{Command, Scenario, Trigger};
 use pneusim_core::valve::ValveCommand;
 
 use crate::units::{format_number, pretty};
@@ -114,14 +114,16 @@ pub fn format_resolved(s: &Scenario) -> String {
             ]
         })
         .collect();
-    let method = s.simulation.method;
-    rows.push([
-        if method == Method::default() { " " } else { "*" }.into(),
-        "simulation.method".into(),
-        method.name().into(),
-        Method::default().name().into(),
-        "Integration method".into(),
-    ]);
+    for c in CHOICES {
+        let i = (c.get)(s);
+        rows.push([
+            if i == 0 { " " } else { "*" }.into(),
+            c.path(),
+            c.names[i].into(),
+            c.names[0].into(),
+            c.description.into(),
+        ]);
+    }
     let header = ["", "parameter", "value", "default", "description"].map(String::from);
     let widths: Vec<usize> = (0..5)
         .map(|c| rows.iter().chain(std::iter::once(&header)).map(|r| r[c].chars().count()).max().unwrap_or(0))

@@ -7,8 +7,8 @@
 
 use std::collections::{HashMap, HashSet};
 
-use pneusim_core::parameters::{self, PARAMETERS, ParamSpec, Quantity};
-use pneusim_core::params::{Command, Method, Scenario, Trigger};
+use pneusim_core::parameters::{self, CHOICES, PARAMETERS, ParamSpec, Quantity};
+use pneusim_core::params::{Command, Scenario, Trigger};
 use pneusim_core::valve::{PortConnection, ValveCommand};
 use toml::Spanned;
 use toml::de::{DeTable, DeValue};
@@ -31,9 +31,9 @@ pub(crate) const COMMAND_KEYS: [&str; 6] =
 /// The sections of the parameter table, in table order.
 pub fn sections() -> Vec<&'static str> {
     let mut out: Vec<&'static str> = Vec::new();
-    for p in PARAMETERS {
-        if !out.contains(&p.section) {
-            out.push(p.section);
+    for section in PARAMETERS.iter().map(|p| p.section).chain(CHOICES.iter().map(|c| c.section)) {
+        if !out.contains(&section) {
+            out.push(section);
         }
     }
     out
@@ -221,18 +221,17 @@ impl Reader<'_> {
         for (k, value) in table.iter() {
             let key = k.get_ref().as_ref();
             let path = format!("{section}.{key}");
-            if section == "simulation" && key == "method" {
-                if let Some(m) = self.choice(&path, value, &Method::ALL) {
-                    self.scenario.simulation.method = m;
+            if let Some(c) = parameters::find_choice(section, key) {
+                let allowed: Vec<(usize, &str)> = c.names.iter().copied().enumerate().collect();
+                if let Some(i) = self.choice(&path, value, &allowed) {
+                    (c.set)(&mut self.scenario, i);
                 }
                 continue;
             }
             let Some(spec) = parameters::find(section, key) else {
                 let mut allowed: Vec<&str> =
                     PARAMETERS.iter().filter(|p| p.section == section).map(|p| p.key).collect();
-                if section == "simulation" {
-                    allowed.push("method");
-                }
+                allowed.extend(CHOICES.iter().filter(|c| c.section == section).map(|c| c.key));
                 let suggestion = best_match(key, allowed.iter().copied(), 0.8)
                     .map(|s| format!("{section}.{s}"))
                     .or_else(|| param_elsewhere(key, Some(section)));

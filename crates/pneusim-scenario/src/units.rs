@@ -80,24 +80,14 @@ const VISCOSITY: &[Unit] = &[
     u(&["mPa·s", "mPa*s", "mPas", "mPa s"], 1e-3, false),
     u(&["µPa·s", "uPa·s", "µPa*s", "uPa*s", "μPa·s"], 1e-6, true),
 ];
+const SONIC_CONDUCTANCE: &[Unit] = &[
+    u(&["m³/(s·Pa)", "m^3/(s*Pa)", "m3/(s*Pa)", "m³/(s*Pa)"], 1.0, false),
+    u(&["dm³/(s·bar)", "dm^3/(s*bar)", "dm3/(s*bar)", "l/(s*bar)", "l/(s·bar)", "dm³/(s*bar)"], 1e-8, true),
+];
 const DIMENSIONLESS: &[Unit] = &[u(&["%"], 1e-2, false)];
 
 /// Every quantity, for looking up which quantity a misplaced unit belongs to.
-const ALL_QUANTITIES: [Quantity; 13] = [
-    Quantity::Pressure,
-    Quantity::Length,
-    Quantity::Area,
-    Quantity::Volume,
-    Quantity::Mass,
-    Quantity::Time,
-    Quantity::Force,
-    Quantity::Velocity,
-    Quantity::Damping,
-    Quantity::Temperature,
-    Quantity::GasConstant,
-    Quantity::Viscosity,
-    Quantity::Dimensionless,
-];
+const ALL_QUANTITIES: [Quantity; 14] = Quantity::ALL;
 
 /// The units a scenario file may use for `q`, canonical spelling first in each entry.
 pub fn units_for(q: Quantity) -> &'static [Unit] {
@@ -114,6 +104,7 @@ pub fn units_for(q: Quantity) -> &'static [Unit] {
         Quantity::Temperature => TEMPERATURE,
         Quantity::GasConstant => GAS_CONSTANT,
         Quantity::Viscosity => VISCOSITY,
+        Quantity::SonicConductance => SONIC_CONDUCTANCE,
         Quantity::Dimensionless => DIMENSIONLESS,
     }
 }
@@ -133,6 +124,7 @@ pub fn quantity_name(q: Quantity) -> &'static str {
         Quantity::Temperature => "a temperature",
         Quantity::GasConstant => "a specific gas constant",
         Quantity::Viscosity => "a dynamic viscosity",
+        Quantity::SonicConductance => "a sonic conductance",
         Quantity::Dimensionless => "a dimensionless number",
     }
 }
