@@ -1,5 +1,6 @@
 #!/usr/bin/env python3
-"""Self-tests of the reference implementation (MODEL.md §12 facts and the §6/§7 machinery).
+"""Self-tests of the reference implementation (MODEL.md §12 facts, the §6/§7 machinery,
+the §13 thermodynamic levels and the §14 ISO 6358 valve).
 
 Run with `python3 -m pytest tools/reference` or `python3 tools/reference/test_ref.py`.
 """
@@ -329,6 +330,259 @@ def test_cli_csv():
         assert np.allclose(data[:, 0], np.arange(5001) * 1e-4, rtol=0, atol=1e-15)
         r = subprocess.run([sys.executable, os.path.join(HERE, "compare.py"), out, out])
         assert r.returncode == 0
+
+
+# --------------------------------------------------------------------------- §13 / §14
+def level_scen(name):
+    return pr.load_scenario(os.path.join(HERE, "scenarios", "levels", name + ".toml"), strict=True)
+
+
+def _closed_energy(**init):
+    """Energy level, closed valve, no leakage / friction / heat transfer, free piston."""
+    d = {"thermodynamics": {"model": "energy", "heat_transfer_coefficient": 0},
+         "leakage": {"gap": 0}, "load": {"coulomb_friction": 0, "viscous_friction": 0},
+         "initial": {"position": 0.15, "velocity": 1.0, "p1": 3e5, "p2": 3e5},
+         "simulation": {"duration": "0.2 s", "output_interval": "0.05 ms"}}
+    d["initial"].update(init)
+    return d
+
+
+def test_polytropic_alpha1_equals_isothermal():
+    iso, _ = pr.run(preset("fig3_end_to_end"))
+    pol, res = pr.run(level_scen("polytropic_alpha1_fig3"))
+    assert res.model.level == "polytropic" and pol.shape == iso.shape
+    for j in range(1, 6):
+        rel = np.max(np.abs(pol[:, j] - iso[:, j])) / np.ptp(iso[:, j])
+        assert rel < 1e-6, (j, rel)
+    # and the default exponents do differ
+    pold, _ = pr.run(level_scen("polytropic_fig3"))
+    assert np.max(np.abs(pold[:, 4] - iso[:, 4])) > 1e3
+
+
+def test_polytropic_rhs_classification():
+    # chamber 1 fed from the supply and receiving leakage (p2 > p1): both are inflows (alpha_in);
+    # chamber 2 exhausting and losing leakage: both are outflows (alpha_out).
+    sc = scen({"thermodynamics": {"model": "polytropic", "alpha_in": 1.3, "alpha_out": 1.1,
+                                  "alpha_volume": 1.2}})
+    m = pr.Model(sc)
+    fr = (1.0, 0.0, 0.0, 1.0)
+    y = [0.1, 0.7, 2e5, 4e5]
+    f = m.make_rhs_general(fr, FREE)(0.0, y)
+    T = m.T
+    qs1 = m.q_path(m.ps, 2e5, 1.0, T, T)
+    qe2 = m.q_path(4e5, m.pa, 1.0, T, T)
+    G = m.leak(2e5, 4e5)
+    assert qs1 > 0 and qe2 > 0 and G < 0
+    V1, V2 = m.V01 + m.A * 0.1, m.V02 + m.A * 0.2
+    dp1 = m.RT / V1 * (1.3 * (qs1 - G)) - 1.2 * 2e5 * m.A * 0.7 / V1
+    dp2 = m.RT / V2 * (-1.1 * (qe2 - G)) + 1.2 * 4e5 * m.A * 0.7 / V2
+    assert abs(f[2] - dp1) < 1e-9 * abs(dp1) and abs(f[3] - dp2) < 1e-9 * abs(dp2), (f, dp1, dp2)
+    # at a stop dV/dt = 0: only the flow terms remain
+    f = m.make_rhs_general(fr, LEFT)(0.0, [0.0, 0.0, 2e5, 4e5])
+    assert f[0] == 0 and f[1] == 0
+    assert abs(f[2] - m.RT / m.V01 * 1.3 * (m.q_path(m.ps, 2e5, 1.0, T, T) - m.leak(2e5, 4e5))) < 1e-6
+
+
+def test_energy_adiabatic_closed_invariants():
+    tab, res = pr.run(level_scen("energy_adiabatic_closed_moving"))
+    m = res.model
+    assert tab.shape[1] == 8 and all(s.mode == FREE for s in res.segments)
+    x, p1, p2, T1, T2 = tab[:, 1], tab[:, 3], tab[:, 4], tab[:, 6], tab[:, 7]
+    assert np.ptp(x) > 0.02 and np.ptp(T1) > 10
+    g = m.gamma
+    V1, V2 = m.V01 + m.A * x, m.V02 + m.A * (m.L - x)
+    for inv in (p1 * V1 ** g, p2 * V2 ** g, T1 * V1 ** (g - 1), T2 * V2 ** (g - 1)):
+        assert np.max(np.abs(inv / inv[0] - 1)) < 1e-8, np.max(np.abs(inv / inv[0] - 1))
+
+
+def test_energy_conservation_closed():
+    # asymmetric start: different pressures and temperatures, no impact
+    tab, res = states(_closed_energy(velocity=0.0, p1="4 bar", p2="2 bar", T1=320.0, T2=280.0))
+    m = res.model
+    assert all(s.mode == FREE for s in res.segments)
+    x, v, p1, p2 = tab[:, 1], tab[:, 2], tab[:, 3], tab[:, 4]
+    assert np.ptp(x) > 0.03
+    V1, V2 = m.V01 + m.A * x, m.V02 + m.A * (m.L - x)
+    E = (p1 * V1 + p2 * V2) / (m.gamma - 1) + 0.5 * m.M * v * v
+    ke = 0.5 * m.M * np.max(v * v)
+    assert ke > 0.1
+    assert np.max(np.abs(E - E[0])) < 1e-8 * E[0], np.max(np.abs(E - E[0]))
+    # masses stay constant too
+    for p, V, T in ((p1, V1, tab[:, 6]), (p2, V2, tab[:, 7])):
+        mass = p * V / (m.R * T)
+        assert np.max(np.abs(mass / mass[0] - 1)) < 1e-8
+
+
+def test_energy_huge_hw_close_to_isothermal():
+    iso, _ = pr.run(preset("fig3_end_to_end"))
+    en, res = pr.run(level_scen("energy_huge_hw_fig3"))
+    en20, _ = pr.run(level_scen("energy_fig3"))
+    assert res.model.hw == 1e5
+    dev = {j: np.max(np.abs(en[:, j] - iso[:, j])) / np.ptp(iso[:, j]) for j in (1, 3, 4, 5)}
+    dev20 = {j: np.max(np.abs(en20[:, j] - iso[:, j])) / np.ptp(iso[:, j]) for j in (1, 3, 4, 5)}
+    assert dev[1] < 1e-3 and dev[3] < 3e-2 and dev[4] < 3e-2 and dev[5] < 3e-2, dev
+    for j in dev:
+        assert dev[j] < 0.2 * dev20[j], (j, dev[j], dev20[j])
+    assert np.max(np.abs(en[:, 6:8] - 293.15)) < 10 < np.max(np.abs(en20[:, 6:8] - 293.15))
+    # v away from the impact instants
+    t = iso[:, 0]
+    ok = np.abs(t - 0.1607) > 2e-3
+    assert np.max(np.abs(en[ok, 2] - iso[ok, 2])) < 3e-2 * np.ptp(iso[:, 2])
+
+
+def test_energy_mass_balance():
+    sc = level_scen("energy_fig3")
+    sc.p["simulation.duration"] = 0.25
+    sc.p["simulation.output_interval"] = 2e-6
+    tab, res = pr.run(sc)
+    m = res.model
+    fr = (1.0, 0.0, 0.0, 1.0)
+    t, x = tab[:, 0], tab[:, 1]
+    Y = np.column_stack([x, tab[:, 2], tab[:, 3], tab[:, 4], tab[:, 6], tab[:, 7]])
+    md = np.array([m.mdots_general(y, fr) for y in Y])
+    from scipy.integrate import cumulative_trapezoid
+    V = (m.V01 + m.A * x, m.V02 + m.A * (m.L - x))
+    for i in range(2):
+        mass = tab[:, 3 + i] * V[i] / (m.R * tab[:, 6 + i])
+        integ = cumulative_trapezoid(md[:, i], t, initial=0.0)
+        err = np.max(np.abs(mass - mass[0] - integ))
+        assert err < 1e-6 * np.ptp(mass), (i, err, np.ptp(mass))
+
+
+def test_energy_held_wall_heat_and_leak_temperature():
+    # held, closed, no leak: mass constant -> p/T constant, T -> T_w
+    d = {"thermodynamics": {"model": "energy", "wall_temperature": "30 degC"}, "leakage": {"gap": 0},
+         "initial": {"p1": "1 bar", "p2": "4 bar", "T1": 350.0, "T2": 260.0},
+         "simulation": {"duration": "3 s", "output_interval": "1 ms"}}
+    tab, res = states(d)
+    assert all(s.mode == LEFT for s in res.segments)
+    for j, T0 in ((3, 350.0), (4, 260.0)):
+        r = tab[:, j] / tab[:, j + 3]
+        assert np.max(np.abs(r / r[0] - 1)) < 1e-8
+    assert abs(tab[-1, 6] - 303.15) < abs(350 - 303.15) * 0.2
+    assert abs(tab[-1, 7] - 303.15) < abs(260 - 303.15) * 0.5
+    # leakage: upstream chamber's temperature in mu*R*T, T_up of the incoming leak = other chamber
+    m = res.model
+    m2 = model({"thermodynamics": {"model": "energy"}})
+    G = m2.leak_T(1e5, 4e5, 300.0, 350.0)
+    assert abs(G - m2.kG0 * (1e10 - 16e10) / 350.0) < 1e-15 * abs(G)
+    assert abs(m2.leak_T(4e5, 1e5, 350.0, 300.0) + G) < 1e-15 * abs(G)
+    c1, c2 = m2.chamber_flows(1e5, 4e5, 300.0, 350.0, (0.0, 0.0, 0.0, 0.0))
+    assert c1[2] == (-G, 350.0) and c2[2] == (G, 350.0)
+    # orifice outflow uses sqrt of the chamber's temperature, inflow the supply's
+    c1, c2 = m2.chamber_flows(1e5, 4e5, 300.0, 350.0, (1.0, 0.0, 0.0, 1.0))
+    assert abs(c2[1][0] + m2.Cq * m2.a_max * 4e5 * m2.Cm(0.25) / math.sqrt(350.0)) < 1e-18
+    assert c2[1][1] == 350.0 and c1[0][1] == m2.T
+    assert abs(c1[0][0] - m2.Cq * m2.a_max * 6e5 * m2.Cm(1 / 6) / math.sqrt(m2.T)) < 1e-18
+    # back-flow of a hot chamber into the supply carries the chamber's temperature
+    c1, _ = m2.chamber_flows(7e5, 1e5, 400.0, 300.0, (1.0, 0.0, 0.0, 0.0))
+    assert c1[0][0] < 0 and c1[0][1] == 400.0
+    assert abs(c1[0][0] + m2.Cq * m2.a_max * 7e5 * m2.Cm(6 / 7) / math.sqrt(400.0)) < 1e-18
+
+
+def test_iso6358_phi_continuity_and_flow():
+    for b, mm, rl in ((0.3, 0.5, 0.999), (0.2, 0.7, 0.99), (0.528, 0.5, 0.995)):
+        m = model({"valve": {"flow_model": "iso6358", "sonic_conductance": 1e-8,
+                             "critical_pressure_ratio": b, "subsonic_index": mm, "laminar_ratio": rl}})
+        for r0 in (m.b_iso, m.r_lam):
+            lo, hi = m.phi(r0 * (1 - 1e-12)), m.phi(r0 * (1 + 1e-12))
+            assert abs(lo - hi) < 1e-8, (b, r0, lo, hi)
+        assert m.phi(0.0) == 1.0 and m.phi(b) == 1.0 and m.phi(1.0) == 0.0
+        r = np.linspace(0, 1, 20001)
+        ph = np.array([m.phi(x) for x in r])
+        assert np.all(np.diff(ph) <= 1e-15) and np.all(ph >= 0)
+    # flow: s*C*rho0*p_high*sqrt(T0/T_up)*phi, antisymmetric, zero at equal pressures
+    m = model({"valve": {"flow_model": "iso6358", "sonic_conductance": "1.38 dm^3/(s*bar)"}})
+    assert abs(m.Csonic - 1.38e-8) < 1e-22
+    q = m.q_path(6e5, 1e5, 0.4, 293.15, 293.15)
+    assert abs(q - 0.4 * 1.38e-8 * 1.185 * 6e5) < 1e-15 * q
+    q = m.q_path(6e5, 1e5, 1.0, 350.0, 293.15)
+    assert abs(q - 1.38e-8 * 1.185 * 6e5 * math.sqrt(293.15 / 350.0)) < 1e-15 * q
+    assert m.q_path(3e5, 3e5, 1.0, 300, 300) == 0.0
+    assert m.q_path(2e5, 5e5, 1.0, 300, 330) == -m.q_path(5e5, 2e5, 1.0, 330, 300)
+    # orifice-equivalent C gives the same choked flow as the default orifice
+    m0 = model()
+    C = m0.Cq * m0.a_max * m0.C1 / (pr.RHO0 * math.sqrt(pr.T0_ISO))
+    mi = model({"valve": {"flow_model": "iso6358", "sonic_conductance": C}})
+    assert abs(mi.q_path(6e5, 1e5, 1.0, 293.15, 293.15) - m0.q(6e5, 1e5, m0.a_max)) < 1e-15
+    # missing conductance -> that equivalent, with a warning
+    sc = scen({"valve": {"flow_model": "iso6358"}})
+    assert abs(sc["valve.sonic_conductance"] - C) < 1e-22 and sc.warnings
+
+
+def test_iso6358_runs():
+    tab, res = pr.run(level_scen("iso6358_fig3"))
+    assert [s.mode for s in res.segments] == [LEFT, FREE, RIGHT]
+    assert abs(tab[-1, 3] - 6e5) < 1e3 and abs(tab[-1, 4] - 1e5) < 1e3
+    tp, resp = pr.run(level_scen("iso6358_partial_u0p4"))
+    assert "fractions=('0.4', '0', '0', '0.4')" in " ".join(msg for _, msg in resp.events)
+    # slower with 0.4*C: later impact
+    assert resp.segments[-1].t0 > 1.5 * res.segments[-1].t0
+    # polytropic / energy + iso6358 through the same general path; isothermal iso6358 agrees
+    # with an iso6358 polytropic run with alpha = 1
+    sc = level_scen("iso6358_fig3")
+    sc.level = "polytropic"
+    for k in ("alpha_in", "alpha_out", "alpha_volume"):
+        sc.p["thermodynamics." + k] = 1.0
+    tq, _ = pr.run(sc)
+    for j in range(1, 6):
+        assert np.max(np.abs(tq[:, j] - tab[:, j])) < 1e-6 * np.ptp(tab[:, j])
+
+
+def test_levels_parsing_and_validation():
+    assert abs(pr.parse_quantity("1.38 dm^3/(s*bar)", "conductance", "k") - 1.38e-8) < 1e-22
+    assert abs(pr.parse_quantity("1.38 dm³/(s·bar)", "conductance", "k") - 1.38e-8) < 1e-22
+    assert pr.parse_quantity("2e-8 m^3/(s*Pa)", "conductance", "k") == 2e-8
+    assert pr.parse_quantity("20 W/(m^2*K)", "heat_transfer", "k") == 20.0
+    sc = scen({"gas": {"temperature": "25 degC"}, "thermodynamics": {"model": "energy"}})
+    assert sc.level == "energy" and sc["initial.T1"] == sc["initial.T2"] == 298.15
+    assert sc["thermodynamics.wall_temperature"] == 298.15
+    assert scen({})["thermodynamics.alpha_in"] == 1.4 and scen({}).level == "isothermal"
+    for d in ({"thermodynamics": {"model": "adiabatic"}}, {"valve": {"flow_model": "iso"}},
+              {"thermodynamics": {"heat_transfer_coefficient": -1}},
+              {"initial": {"T1": "-300 degC"}}, {"valve": {"critical_pressure_ratio": 1.0}},
+              {"valve": {"subsonic_index": 0}}, {"valve": {"sonic_conductance": "1 bar"}},
+              {"thermodynamics": {"colour": 1}}):
+        try:
+            scen(d)
+        except pr.ScenarioError:
+            pass
+        else:
+            raise AssertionError(d)
+    sc = pr.scenario_from_dict({"thermodynamics": {"model": "energy", "colour": 1}}, strict=False)
+    assert sc.level == "energy" and any("colour" in w for w in sc.warnings)
+
+
+def test_level_scenarios_all_run_and_energy_csv():
+    d = os.path.join(HERE, "scenarios", "levels")
+    names = sorted(f for f in os.listdir(d) if f.endswith(".toml"))
+    assert len(names) >= 11
+    for n in names:
+        sc = pr.load_scenario(os.path.join(d, n), strict=True)
+        assert sc.name == n[:-5] and sc.description
+        tab, res = pr.run(sc, rtol=1e-7)
+        assert tab.shape[1] == (8 if sc.level == "energy" else 6), n
+        assert np.all(np.isfinite(tab)) and np.all(tab[:, 3:5] > 0)
+        if sc.level == "energy":
+            assert np.all(tab[:, 6:8] > 100), n
+    with tempfile.TemporaryDirectory() as td:
+        out = os.path.join(td, "o.csv")
+        subprocess.run([sys.executable, os.path.join(HERE, "pneusim_ref.py"),
+                        os.path.join(d, "energy_fig3.toml"), "--out", out, "--rtol", "1e-8"], check=True)
+        with open(out) as f:
+            assert f.readline().strip() == "t,x,v,p1,p2,force,T1,T2"
+        data = np.loadtxt(out, delimiter=",", skiprows=1)
+        assert data.shape == (5001, 8) and data[0, 6] == 293.15
+
+
+def test_energy_lsoda_radau_agree():
+    sc = level_scen("energy_partial_retract_u_neg0p5")
+    a, _ = pr.run(sc, method="LSODA", rtol=1e-10)
+    b, _ = pr.run(sc, method="Radau", rtol=1e-10)
+    for j in range(1, 8):
+        if j == 2:
+            continue   # v jumps at the impact
+        assert np.max(np.abs(a[:, j] - b[:, j])) < 1e-6 * np.ptp(a[:, j]), j
 
 
 if __name__ == "__main__":

@@ -1,0 +1,132 @@
+//! The levels beyond the paper (MODEL.md §13–14): limits and invariants that pin them down.
+
+use pneusim_core::model::{Actuator, State};
+use pneusim_core::params::{Command, FlowModel, Initial, Scenario, ThermodynamicModel, Trigger};
+use pneusim_core::run::run;
+use pneusim_core::simulation::Simulation;
+use pneusim_core::valve::ValveCommand;
+
+const BAR: f64 = 1e5;
+
+fn fig3() -> Scenario {
+    let mut s = Scenario::default();
+    s.initial.p2 = 6.0 * BAR;
+    s.commands = vec![Command { trigger: Trigger::Time(0.0), action: ValveCommand::Spool(1.0) }];
+    s
+}
+
+fn max_relative_deviation(a: &Scenario, b: &Scenario) -> f64 {
+    let (ta, tb) = (run(a).unwrap().trace, run(b).unwrap().trace);
+    let mut worst = 0.0f64;
+    for name in ["x", "v", "p1", "p2", "force"] {
+        let (ca, cb) = (ta.column(name).unwrap(), tb.column(name).unwrap());
+        let (lo, hi) = ca.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &v| (l.min(v), h.max(v)));
+        let d = ca.iter().zip(cb).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max);
+        worst = worst.max(d / (hi - lo).max(1e-30));
+    }
+    worst
+}
+
+#[test]
+fn polytropic_with_unit_exponents_is_isothermal() {
+    let iso = fig3();
+    let mut poly = fig3();
+    poly.params.thermodynamics.model = ThermodynamicModel::Polytropic;
+    poly.params.thermodynamics.alpha_in = 1.0;
+    poly.params.thermodynamics.alpha_out = 1.0;
+    poly.params.thermodynamics.alpha_volume = 1.0;
+    // The equations agree to rounding at every state and opening ...
+    let (ai, ap) = (Actuator::new(&iso.params), Actuator::new(&poly.params));
+    let modes = [pneusim_core::model::Mode::Free, pneusim_core::model::Mode::AtLeftStop];
+    for (k, u) in [-1.0, -0.3, 0.0, 0.6, 1.0].into_iter().enumerate() {
+        let o = pneusim_core::valve::Openings::CLOSED.after(&ValveCommand::Spool(u));
+        for (x, v, p1, p2) in [(0.1, 0.5, 2e5, 5e5), (0.29, -1.0, 5.9e5, 1.1e5), (0.0, 0.0, 1e5, 6e5)] {
+            let st = State { x, v, p1, p2 };
+            let (di, dp) = (ai.derivatives(&st, &o, modes[k % 2]), ap.derivatives(&st, &o, modes[k % 2]));
+            for (a, b) in di.to_array().iter().zip(dp.to_array()) {
+                assert!((a - b).abs() <= 1e-12 * a.abs().max(1e-3), "{a} vs {b} at {st:?}, u = {u}");
+            }
+        }
+    }
+    // ... so the runs agree to the integrator's tolerance (the polytropic level uses a
+    // finite-difference Jacobian, the isothermal one an analytic one).
+    let d = max_relative_deviation(&iso, &poly);
+    assert!(d < 1e-5, "polytropic(1, 1, 1) deviates from isothermal by {d:e} of range");
+}
+
+#[test]
+fn polytropic_differs_from_isothermal_with_default_exponents() {
+    let iso = fig3();
+    let mut poly = fig3();
+    poly.params.thermodynamics.model = ThermodynamicModel::Polytropic;
+    let d = max_relative_deviation(&iso, &poly);
+    assert!(d > 1e-2, "default exponents (1.4, 1.0, 1.2) should change the curves, deviation {d:e}");
+}
+
+#[test]
+fn polytropic_closed_chambers_keep_p_times_v_to_the_alpha() {
+    let mut s = Scenario::default();
+    s.simulation.rtol = 1e-9;
+    s.simulation.atol = 1e-9;
+    s.params.thermodynamics.model = ThermodynamicModel::Polytropic;
+    s.params.leakage.gap = 0.0;
+    s.params.load.coulomb_friction = 0.0;
+    s.params.load.viscous_friction = 0.0;
+    s.initial = Initial { position: 0.15, velocity: 0.8, p1: 3.0 * BAR, p2: 3.0 * BAR };
+    let alpha = s.params.thermodynamics.alpha_volume;
+    let a = Actuator::new(&s.params);
+    let mut sim = Simulation::new(&s.params, &s.initial, &s.simulation).unwrap();
+    let invariant = |st: &State| {
+        let (v1, v2) = a.volumes(st.x);
+        (st.p1 * v1.powf(alpha), st.p2 * v2.powf(alpha))
+    };
+    let (c1, c2) = invariant(&sim.state());
+    let mut moved = 0.0f64;
+    for k in 1..=100 {
+        sim.advance_to(k as f64 * 2e-3).unwrap();
+        let st = sim.state();
+        moved = moved.max((st.x - 0.15).abs());
+        let (i1, i2) = invariant(&st);
+        assert!((i1 / c1 - 1.0).abs() < 1e-6, "p1·V1^α drifted by {:e}", i1 / c1 - 1.0);
+        assert!((i2 / c2 - 1.0).abs() < 1e-6, "p2·V2^α drifted by {:e}", i2 / c2 - 1.0);
+    }
+    assert!(moved > 0.01, "the piston hardly moved");
+}
+
+#[test]
+fn iso6358_valve_equivalent_to_the_orifice_in_choked_flow_gives_similar_stroke() {
+    // C chosen so that the choked flows match: C·ρ0·√T0 = Cq·a_max·C1.
+    let orifice = fig3();
+    let mut iso = fig3();
+    let p = &mut iso.params;
+    p.valve.flow_model = FlowModel::Iso6358;
+    let c1 = pneusim_core::gas::FlowConstants::new(&p.gas).choked;
+    p.valve.sonic_conductance = p.valve.discharge_coefficient * p.valve.max_area * c1
+        / (pneusim_core::iso6358::REFERENCE_DENSITY * pneusim_core::iso6358::REFERENCE_TEMPERATURE.sqrt());
+    p.valve.critical_pressure_ratio = pneusim_core::gas::FlowConstants::new(&p.gas).critical_ratio;
+    let arrival = |s: &Scenario| {
+        let t = run(s).unwrap().trace;
+        let (tt, x) = (t.column("t").unwrap().to_vec(), t.column("x").unwrap().to_vec());
+        tt[x.iter().position(|&xi| xi >= 0.3).expect("reaches the right stop")]
+    };
+    let (a, b) = (arrival(&orifice), arrival(&iso));
+    assert!((a - b).abs() < 0.1 * a, "stroke times {a} s (orifice) and {b} s (ISO 6358) differ by > 10 %");
+    // Subsonic branches differ (ISO's ellipse with b = 0.528 vs the orifice law).
+    let d = max_relative_deviation(&orifice, &iso);
+    assert!(d > 1e-3, "the two flow laws should not coincide: deviation {d:e}");
+}
+
+#[test]
+fn iso6358_laminar_ratio_must_exceed_b() {
+    let mut s = Scenario::default();
+    s.params.valve.flow_model = FlowModel::Iso6358;
+    s.params.valve.critical_pressure_ratio = 0.5;
+    s.params.valve.laminar_ratio = 0.4;
+    let keys: Vec<String> = s.validate().unwrap_err().into_iter().map(|e| e.key).collect();
+    assert_eq!(keys, ["valve.laminar_ratio"]);
+    // With the orifice law the ISO b does not matter, but r_lam must exceed the gas's b.
+    s.params.valve.flow_model = FlowModel::Orifice;
+    assert!(s.validate().is_err());
+    s.params.valve.laminar_ratio = 0.9;
+    assert_eq!(s.validate(), Ok(()));
+}
