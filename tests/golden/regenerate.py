@@ -18,8 +18,10 @@ import tempfile
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 HERE = os.path.join(ROOT, "tests", "golden")
-SOURCES = sorted(glob.glob(os.path.join(ROOT, "scenarios", "paper", "*.toml"))) + sorted(
-    glob.glob(os.path.join(ROOT, "tools", "reference", "scenarios", "*.toml"))
+SOURCES = (
+    sorted(glob.glob(os.path.join(ROOT, "scenarios", "paper", "*.toml")))
+    + sorted(glob.glob(os.path.join(ROOT, "tools", "reference", "scenarios", "*.toml")))
+    + sorted(glob.glob(os.path.join(ROOT, "tools", "reference", "scenarios", "levels", "*.toml")))
 )
 KEEP_EVERY = 5
 

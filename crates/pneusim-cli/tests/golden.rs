@@ -29,6 +29,8 @@ fn check(scenario: &Path, golden: &Path, tolerance: f64) {
     let out = run(&s).unwrap_or_else(|e| panic!("{name}: {e}"));
     let (header, rows) = read_csv(golden);
     assert_eq!(&header[..6], ["t", "x", "v", "p1", "p2", "force"]);
+    let ours_names: Vec<&str> = out.trace.columns.iter().map(|c| c.name).collect();
+    assert_eq!(ours_names, header, "{name}: columns");
     let dt = s.simulation.output_interval;
     let t_ours = out.trace.column("t").unwrap();
     assert_eq!(t_ours.len(), (s.simulation.duration / dt).round() as usize + 1, "{name}: sample count");
@@ -92,6 +94,19 @@ golden! {
     port_commands_keep_unnamed: "tools/reference/scenarios", 1e-4;
     retract_full_from_right: "tools/reference/scenarios", 1e-4;
     trigger_below_retract: "tools/reference/scenarios", 1e-4;
+    // MODEL.md §13–14: polytropic and energy levels, ISO 6358 flow (energy adds T1, T2).
+    energy_adiabatic_closed_moving: "tools/reference/scenarios/levels", 1e-4;
+    energy_fig3: "tools/reference/scenarios/levels", 1e-4;
+    energy_fig8: "tools/reference/scenarios/levels", 1e-4;
+    energy_huge_hw_fig3: "tools/reference/scenarios/levels", 1e-4;
+    energy_leak_hot_chamber_held: "tools/reference/scenarios/levels", 1e-4;
+    energy_partial_retract_u_neg0p5: "tools/reference/scenarios/levels", 1e-4;
+    iso6358_energy_fig3: "tools/reference/scenarios/levels", 1e-4;
+    iso6358_fig3: "tools/reference/scenarios/levels", 1e-4;
+    iso6358_partial_u0p4: "tools/reference/scenarios/levels", 1e-4;
+    polytropic_alpha1_fig3: "tools/reference/scenarios/levels", 1e-4;
+    polytropic_fig3: "tools/reference/scenarios/levels", 1e-4;
+    polytropic_fig8: "tools/reference/scenarios/levels", 1e-4;
 }
 
 /// The presets written independently for the reference implementation parse to the same

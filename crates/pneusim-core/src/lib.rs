@@ -11,14 +11,17 @@
 pub struct ReadmeDoctests;
 
 pub mod bench;
+mod engine;
 pub mod error;
 pub mod gas;
 pub mod iso6358;
 pub mod model;
 pub mod orifice;
+pub mod output;
 pub mod parameters;
 pub mod params;
 pub mod run;
 pub mod simulation;
+pub mod state;
 pub mod trace;
 pub mod valve;

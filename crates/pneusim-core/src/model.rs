@@ -1,7 +1,8 @@
-//! The actuator's equations on the isothermal level (MODEL.md §4–6): valve flows, chamber
-//! pressures, leakage across the piston, friction and the piston's motion.
+//! The actuator's equations (MODEL.md §4–6, §13–14): valve flows, chamber pressures (and
+//! temperatures on the energy level), leakage across the piston, friction and the piston's
+//! motion.
 //!
-//! State y = (x, v, p1, p2); see [`State`]. The end-stop mode machine that decides when
+//! State y = (x, v, p1, p2[, T1, T2]); see [`State`] and [`Layout`]. The end-stop mode machine that decides when
 //! dx/dt = dv/dt = 0 is data here ([`Mode`]); its events are handled by the driver
 //! ([`crate::simulation`]).
 
@@ -10,48 +11,7 @@ use crate::orifice::OrificeLaw;
 use crate::params::{ActuatorParams, FlowModel, ThermodynamicModel};
 use crate::valve::Openings;
 
-/// Named state of the isothermal level.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct State {
-    /// Piston position, x [m]; 0 at the left stop, L at the right.
-    pub x: f64,
-    /// Piston velocity, v = dx/dt [m/s].
-    pub v: f64,
-    /// Pressure in chamber 1 (pushes toward +x), p1 [Pa, absolute].
-    pub p1: f64,
-    /// Pressure in chamber 2, p2 [Pa, absolute].
-    pub p2: f64,
-}
-
-impl State {
-    /// Number of states.
-    pub const LEN: usize = 4;
-    /// Names of the states in solver order (also their CSV headers).
-    pub const NAMES: [&'static str; 4] = ["x", "v", "p1", "p2"];
-
-    /// The flat vector the solver sees.
-    #[inline]
-    pub fn to_array(self) -> [f64; 4] {
-        [self.x, self.v, self.p1, self.p2]
-    }
-
-    /// The named state of a flat vector.
-    #[inline]
-    pub fn from_array(y: &[f64; 4]) -> State {
-        State { x: y[0], v: y[1], p1: y[2], p2: y[3] }
-    }
-}
-
-/// Mode of the end-stop machine (MODEL.md §6).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Mode {
-    /// The piston moves freely: dx/dt = v, M·dv/dt = F_c − F_f(v) − F_load.
-    Free,
-    /// Resting at x = 0: dx/dt = dv/dt = 0.
-    AtLeftStop,
-    /// Resting at x = L: dx/dt = dv/dt = 0.
-    AtRightStop,
-}
+pub use crate::state::{Layout, Mode, State};
 
 /// Mass flows into the two chambers [kg/s].
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -276,8 +236,74 @@ impl Actuator {
                     (self.rt * net(&in2) + th.alpha_volume * s.p2 * av) / v2,
                 )
             }
+            ThermodynamicModel::Energy => {
+                let (c1, c2) = self.energy_balances(s, o, v1, v2, av);
+                return State { x: dx, v: dv, p1: c1.0, p2: c2.0, t1: c1.1, t2: c2.1 };
+            }
         };
-        State { x: dx, v: dv, p1: dp1, p2: dp2 }
+        State { x: dx, v: dv, p1: dp1, p2: dp2, t1: 0.0, t2: 0.0 }
+    }
+
+    /// (dp_i/dt, dT_i/dt) of both chambers on the energy level (MODEL.md §13), with
+    /// dV1/dt = A·v = `av` and dV2/dt = −A·v:
+    ///
+    /// ```text
+    /// H_i = Σ ṁ_k·T_up,k                       (signed flows into chamber i)
+    /// Q_i = h_w·A_w,i·(T_w − T_i),   A_w,1 = 2A + πD(x + V01/A),  A_w,2 = 2A + πD(L − x + V02/A)
+    /// dp_i/dt = (γR/V_i)·H_i + (γ−1)·Q_i/V_i − γ·p_i·(dV_i/dt)/V_i
+    /// dT_i/dt = T_i·((dp_i/dt)/p_i + (dV_i/dt)/V_i − Σṁ_k/m_i),   m_i = p_i·V_i/(R·T_i)
+    /// ```
+    ///
+    /// T_up is the gas temperature T for flow from the supply or the atmosphere, T_i for flow
+    /// out of chamber i, and the other chamber's temperature for leakage coming in; the flow
+    /// laws use √T_up of the actual direction and the leakage law μ·R·T_up.
+    fn energy_balances(
+        &self,
+        s: &State,
+        o: &Openings,
+        v1: f64,
+        v2: f64,
+        av: f64,
+    ) -> ((f64, f64), (f64, f64)) {
+        let gas = &self.params.gas;
+        let (gamma, r, t) = (gas.heat_capacity_ratio, gas.gas_constant, gas.temperature);
+        let th = &self.params.thermodynamics;
+        let (ps, pa) = (self.params.sources.supply_pressure, self.params.sources.exhaust_pressure);
+        // Signed flow u → d with the upstream temperature of its actual direction.
+        let q = |pu: f64, pd: f64, open: f64, tu: f64, td: f64| {
+            let t_up = if pu >= pd { tu } else { td };
+            (self.flow.mass_flow(pu, pd, open, t_up), t_up)
+        };
+        let (qs1, ts1) = q(ps, s.p1, o.supply_1, t, s.t1);
+        let (qe1, te1) = q(s.p1, pa, o.exhaust_1, s.t1, t);
+        let (qs2, ts2) = q(ps, s.p2, o.supply_2, t, s.t2);
+        let (qe2, te2) = q(s.p2, pa, o.exhaust_2, s.t2, t);
+        let tg = if s.p1 >= s.p2 { s.t1 } else { s.t2 };
+        let g = self.leakage(s.p1, s.p2) * t / tg;
+        let cyl = &self.params.cylinder;
+        let perimeter = std::f64::consts::PI * cyl.bore;
+        let wall_1 = 2.0 * self.area + perimeter * (s.x + cyl.dead_volume_1 / self.area);
+        let wall_2 = 2.0 * self.area + perimeter * (cyl.stroke - s.x + cyl.dead_volume_2 / self.area);
+        let chamber = |p: f64, temp: f64, vol: f64, dvol: f64, flows: [(f64, f64); 3], wall: f64| {
+            let h: f64 = flows.iter().map(|(m, tu)| m * tu).sum();
+            let m_net: f64 = flows.iter().map(|(m, _)| m).sum();
+            let heat = th.heat_transfer_coefficient * wall * (th.wall_temperature - temp);
+            let dp = (gamma * r / vol) * h + (gamma - 1.0) * heat / vol - gamma * p * dvol / vol;
+            let mass = p * vol / (r * temp);
+            (dp, temp * (dp / p + dvol / vol - m_net / mass))
+        };
+        (
+            chamber(s.p1, s.t1, v1, av, [(qs1, ts1), (-qe1, te1), (-g, tg)], wall_1),
+            chamber(s.p2, s.t2, v2, -av, [(qs2, ts2), (-qe2, te2), (g, tg)], wall_2),
+        )
+    }
+
+    /// The state layout of this actuator's thermodynamic level.
+    pub fn layout(&self) -> Layout {
+        match self.params.thermodynamics.model {
+            ThermodynamicModel::Energy => Layout::WithTemperatures,
+            _ => Layout::Mechanical,
+        }
     }
 
     /// Whether [`Actuator::jacobian`] is exact for this actuator (isothermal level with the
@@ -395,10 +421,12 @@ impl Actuator {
         }
     }
 
-    /// Typical magnitudes of the states (stroke, 1 m/s, supply pressure), used to scale the
-    /// absolute tolerance.
-    pub fn state_scales(&self) -> [f64; 4] {
+    /// Typical magnitudes of the states (stroke, 1 m/s, supply pressure, gas temperature),
+    /// used to scale the absolute tolerance; the first `N` of (x, v, p1, p2, T1, T2).
+    pub fn state_scales<const N: usize>(&self) -> [f64; N] {
         let ps = self.params.sources.supply_pressure.max(self.params.sources.exhaust_pressure);
-        [self.params.cylinder.stroke, 1.0, ps, ps]
+        let t = self.params.gas.temperature;
+        let all = [self.params.cylinder.stroke, 1.0, ps, ps, t, t];
+        std::array::from_fn(|i| all[i])
     }
 }

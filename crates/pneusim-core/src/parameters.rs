@@ -23,6 +23,8 @@ pub enum Quantity {
     Temperature,
     /// Specific gas constant.
     GasConstant,
+    /// Heat transfer coefficient.
+    HeatTransferCoefficient,
     /// Dynamic viscosity.
     Viscosity,
     /// ISO 6358 sonic conductance.
@@ -32,7 +34,7 @@ pub enum Quantity {
 
 impl Quantity {
     /// Every quantity.
-    pub const ALL: [Quantity; 14] = [
+    pub const ALL: [Quantity; 15] = [
         Quantity::Pressure,
         Quantity::Length,
         Quantity::Area,
@@ -44,6 +46,7 @@ impl Quantity {
         Quantity::Damping,
         Quantity::Temperature,
         Quantity::GasConstant,
+        Quantity::HeatTransferCoefficient,
         Quantity::Viscosity,
         Quantity::SonicConductance,
         Quantity::Dimensionless,
@@ -63,6 +66,7 @@ impl Quantity {
             Quantity::Damping => "N·s/m",
             Quantity::Temperature => "K",
             Quantity::GasConstant => "J/(kg·K)",
+            Quantity::HeatTransferCoefficient => "W/(m²·K)",
             Quantity::Viscosity => "Pa·s",
             Quantity::SonicConductance => "m³/(s·Pa)",
             Quantity::Dimensionless => "–",
@@ -260,6 +264,12 @@ pub static PARAMETERS: &[ParamSpec] = &[
     param!("thermodynamics"."alpha_volume", Dimensionless, 1.2, Range::open_closed(0.0, 2.0),
         "Polytropic exponent α_v of volume change (model = \"polytropic\")",
         params.thermodynamics.alpha_volume),
+    param!("thermodynamics"."heat_transfer_coefficient", HeatTransferCoefficient, 20.0, Range::NON_NEGATIVE,
+        "Wall heat transfer coefficient h_w (model = \"energy\"; 0 = adiabatic)",
+        params.thermodynamics.heat_transfer_coefficient),
+    param!("thermodynamics"."wall_temperature", Temperature, 293.15, Range::POSITIVE,
+        "Wall temperature T_w (model = \"energy\"; default: gas.temperature)",
+        params.thermodynamics.wall_temperature),
     param!("initial"."position", Length, 0.0, Range::NON_NEGATIVE,
         "Initial piston position x(0), in [0, stroke]", initial.position),
     param!("initial"."velocity", Velocity, 0.0, Range::ANY,
@@ -268,6 +278,10 @@ pub static PARAMETERS: &[ParamSpec] = &[
         "Initial pressure p1(0) in chamber 1 (absolute)", initial.p1),
     param!("initial"."p2", Pressure, 1.0 * BAR, Range::POSITIVE,
         "Initial pressure p2(0) in chamber 2 (absolute)", initial.p2),
+    param!("initial"."T1", Temperature, 293.15, Range::POSITIVE,
+        "Initial air temperature T1(0) in chamber 1 (model = \"energy\"; default: gas.temperature)", initial.t1),
+    param!("initial"."T2", Temperature, 293.15, Range::POSITIVE,
+        "Initial air temperature T2(0) in chamber 2 (model = \"energy\"; default: gas.temperature)", initial.t2),
     param!("simulation"."duration", Time, 0.5, Range::POSITIVE,
         "Simulated time span", simulation.duration),
     param!("simulation"."output_interval", Time, 1e-4, Range::POSITIVE,
@@ -277,6 +291,14 @@ pub static PARAMETERS: &[ParamSpec] = &[
     param!("simulation"."atol", Dimensionless, 1e-6, Range::open(0.0, 0.1),
         "Absolute tolerance, as a fraction of each state's scale (stroke, 1 m/s, supply pressure)",
         simulation.atol),
+];
+
+/// Parameters whose default is the value of another parameter: (key, key it follows). A
+/// scenario reader sets each key not given in the file to the value of the key it follows.
+pub const FOLLOWS: &[(&str, &str)] = &[
+    ("thermodynamics.wall_temperature", "gas.temperature"),
+    ("initial.T1", "gas.temperature"),
+    ("initial.T2", "gas.temperature"),
 ];
 
 /// Metadata of a parameter that is one of a list of names.

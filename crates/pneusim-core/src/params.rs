@@ -114,6 +114,10 @@ pub struct Initial {
     pub p1: f64,
     /// Pressure in chamber 2, p2(0) [Pa, absolute].
     pub p2: f64,
+    /// Air temperature in chamber 1, T1(0) [K] (energy level).
+    pub t1: f64,
+    /// Air temperature in chamber 2, T2(0) [K] (energy level).
+    pub t2: f64,
 }
 
 /// Defines a fieldless enum whose variants have scenario-file names, for the choice keys of
@@ -166,6 +170,8 @@ choice_enum! {
         Isothermal = "isothermal",
         /// Polytropic exponents for inflow, outflow and volume change (Richer & Hurmuzlu 2000).
         Polytropic = "polytropic",
+        /// Energy balance per chamber: temperatures as states, wall heat transfer.
+        Energy = "energy",
     }
 }
 
@@ -189,6 +195,10 @@ pub struct Thermodynamics {
     pub alpha_out: f64,
     /// Polytropic exponent of volume change, α_v [–].
     pub alpha_volume: f64,
+    /// Wall heat transfer coefficient, h_w [W/(m²·K)] (energy level).
+    pub heat_transfer_coefficient: f64,
+    /// Wall temperature, T_w [K] (energy level).
+    pub wall_temperature: f64,
 }
 
 /// Run settings of a scenario.
@@ -271,9 +281,11 @@ impl Default for Scenario {
                     alpha_in: 0.0,
                     alpha_out: 0.0,
                     alpha_volume: 0.0,
+                    heat_transfer_coefficient: 0.0,
+                    wall_temperature: 0.0,
                 },
             },
-            initial: Initial { position: 0.0, velocity: 0.0, p1: 0.0, p2: 0.0 },
+            initial: Initial { position: 0.0, velocity: 0.0, p1: 0.0, p2: 0.0, t1: 0.0, t2: 0.0 },
             simulation: SimulationSettings {
                 duration: 0.0,
                 output_interval: 0.0,

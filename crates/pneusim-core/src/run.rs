@@ -2,6 +2,7 @@
 //! the output on the grid t_k = k·Δ (MODEL.md §8).
 
 use crate::error::Error;
+use crate::model::Layout;
 use crate::params::{Command, Scenario, Trigger};
 use crate::simulation::{OutputGrid, PositionWatch, Simulation, Statistics, Stop};
 use crate::trace::{Column, Trace};
@@ -27,7 +28,8 @@ pub fn run(scenario: &Scenario) -> Result<RunOutput, Error> {
     let area = sim.actuator().area;
     // x, v, p1, p2 are appended segment by segment; t and force are derived at the end.
     let n = grid.last + 1;
-    let mut states: [Vec<f64>; 4] = std::array::from_fn(|_| Vec::with_capacity(n));
+    let layout = sim.actuator().layout();
+    let mut states: Vec<Vec<f64>> = (0..layout.len()).map(|_| Vec::with_capacity(n)).collect();
     let commands = &scenario.commands;
     let mut fired_at: Vec<Option<f64>> = vec![None; commands.len()];
 
@@ -65,19 +67,24 @@ pub fn run(scenario: &Scenario) -> Result<RunOutput, Error> {
         }
     }
     debug_assert_eq!(states[0].len(), n, "every output instant sampled");
-    let trace = base_trace(states, &grid, area);
+    let trace = trace_of(states, layout, &grid, area);
     Ok(RunOutput { trace, statistics: sim.statistics(), fired_at })
 }
 
-/// The trace t, x, v, p1, p2, force from the sampled states x, v, p1, p2 on `grid`.
-fn base_trace(states: [Vec<f64>; 4], grid: &OutputGrid, area: f64) -> Trace {
+/// The trace t, x, v, p1, p2, force (then T1, T2 on the energy level) from the sampled
+/// states on `grid`.
+fn trace_of(states: Vec<Vec<f64>>, layout: Layout, grid: &OutputGrid, area: f64) -> Trace {
     let t = (0..states[0].len()).map(|k| grid.time(k)).collect();
     let force = states[2].iter().zip(&states[3]).map(|(p1, p2)| (p1 - p2) * area).collect();
+    let mut states = states.into_iter();
+    let mechanical: Vec<Vec<f64>> = states.by_ref().take(4).collect();
+    let names = Trace::BASE_COLUMNS.iter().chain(&layout.columns()[4..]);
     let columns = std::iter::once(t)
-        .chain(states)
+        .chain(mechanical)
         .chain(std::iter::once(force))
-        .zip(Trace::BASE_COLUMNS)
-        .map(|(values, (name, unit))| Column { name, unit, values })
+        .chain(states)
+        .zip(names)
+        .map(|(values, &(name, unit))| Column { name, unit, values })
         .collect();
     Trace { columns }
 }

@@ -15,66 +15,15 @@
 //!
 //! Entering a stop while F_net already points away by more than F_C leaves the piston free.
 
-use pneusim_ode::{DenseStep, OdeSystem, Options, Rodas4, Tolerances, locate_root};
+use pneusim_ode::Options;
 
+pub use crate::engine::{EVENT_TIME_TOLERANCE, PositionWatch};
+use crate::engine::{Engine, Event, Phase, check_state, new_engine};
 use crate::error::Error;
 use crate::model::{Actuator, Mode, State};
+pub use crate::output::{OutputGrid, Segment};
 use crate::params::{ActuatorParams, Initial, SimulationSettings};
 use crate::valve::{Openings, ValveCommand};
-
-/// Events are located in time to within this [s].
-pub const EVENT_TIME_TOLERANCE: f64 = 1e-12;
-
-/// The right-hand side for one mode and one valve opening: what the solver integrates
-/// between two events.
-struct Phase<'a> {
-    actuator: &'a Actuator,
-    openings: Openings,
-    mode: Mode,
-}
-
-impl OdeSystem<4> for Phase<'_> {
-    #[inline]
-    fn rhs(&self, _t: f64, y: &[f64; 4]) -> [f64; 4] {
-        self.actuator.derivatives(&State::from_array(y), &self.openings, self.mode).to_array()
-    }
-
-    #[inline]
-    fn jacobian(&self, t: f64, y: &[f64; 4], f: &[f64; 4]) -> [[f64; 4]; 4] {
-        if self.actuator.has_analytic_jacobian() {
-            self.actuator.jacobian(&State::from_array(y), &self.openings, self.mode, &State::from_array(f))
-        } else {
-            pneusim_ode::finite_difference_jacobian_scaled(
-                self,
-                t,
-                y,
-                f,
-                &self.actuator.state_scales().map(|s| 1e-6 * s),
-            )
-        }
-    }
-}
-
-/// A position trigger watched while integrating: fires the first time x ≥ `threshold`
-/// (`above`) or x ≤ `threshold`.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct PositionWatch {
-    pub threshold: f64,
-    pub above: bool,
-}
-
-impl PositionWatch {
-    /// Root function: positive once the condition holds.
-    #[inline]
-    fn g(&self, x: f64) -> f64 {
-        if self.above { x - self.threshold } else { self.threshold - x }
-    }
-
-    /// Whether the condition holds at position `x`.
-    pub fn holds(&self, x: f64) -> bool {
-        self.g(x) >= 0.0
-    }
-}
 
 /// Why [`Simulation::integrate`] returned.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -113,7 +62,7 @@ pub struct Statistics {
 /// ```
 pub struct Simulation {
     actuator: Actuator,
-    solver: Rodas4<4>,
+    engine: Box<dyn Engine>,
     openings: Openings,
     mode: Mode,
     mode_changes: usize,
@@ -128,24 +77,28 @@ impl Simulation {
         settings: &SimulationSettings,
     ) -> Result<Self, Error> {
         let actuator = Actuator::new(params);
-        let state = State { x: initial.position, v: initial.velocity, p1: initial.p1, p2: initial.p2 };
-        let scales = actuator.state_scales();
-        let tol = Tolerances { rtol: settings.rtol, atol: scales.map(|s| s * settings.atol) };
+        let layout = actuator.layout();
+        let (t1, t2) = match layout {
+            crate::model::Layout::WithTemperatures => (initial.t1, initial.t2),
+            crate::model::Layout::Mechanical => (params.gas.temperature, params.gas.temperature),
+        };
+        let state =
+            State { x: initial.position, v: initial.velocity, p1: initial.p1, p2: initial.p2, t1, t2 };
         let opts = Options { h_max: settings.duration.max(1e-6), ..Options::default() };
         check_state(&state, 0.0)?;
         let (state, mode) = actuator.initial_state(&state);
-        let solver = Rodas4::new(0.0, state.to_array(), tol, opts);
-        Ok(Simulation { actuator, solver, openings: Openings::CLOSED, mode, mode_changes: 0 })
+        let engine = new_engine(layout, &state, &actuator, settings.rtol, settings.atol, opts);
+        Ok(Simulation { actuator, engine, openings: Openings::CLOSED, mode, mode_changes: 0 })
     }
 
     /// Current time [s].
     pub fn time(&self) -> f64 {
-        self.solver.t()
+        self.engine.t()
     }
 
     /// Current state.
     pub fn state(&self) -> State {
-        State::from_array(self.solver.y())
+        self.engine.state(self.actuator.params.gas.temperature)
     }
 
     /// Current end-stop mode.
@@ -164,12 +117,13 @@ impl Simulation {
     }
 
     /// Replaces the state at the current time; the end-stop mode is decided afresh with the
-    /// rules for t = 0.
+    /// rules for t = 0. On levels without chamber temperatures, `t1` and `t2` are ignored.
     pub fn set_state(&mut self, state: State) -> Result<(), Error> {
         check_state(&state, self.time())?;
         let (state, mode) = self.actuator.initial_state(&state);
         self.mode = mode;
-        self.solver.restart(self.time(), state.to_array());
+        let t = self.time();
+        self.engine.restart(t, &state);
         Ok(())
     }
 
@@ -187,8 +141,8 @@ impl Simulation {
         let next = self.openings.after(command);
         if next != self.openings {
             self.openings = next;
-            let (t, y) = (self.time(), *self.solver.y());
-            self.solver.restart(t, y);
+            let (t, y) = (self.time(), self.state());
+            self.engine.restart(t, &y);
         }
         Ok(())
     }
@@ -207,7 +161,7 @@ impl Simulation {
 
     /// Counters so far.
     pub fn statistics(&self) -> Statistics {
-        let s = self.solver.stats();
+        let s = self.engine.stats();
         Statistics {
             steps: s.accepted,
             rejected: s.rejected,
@@ -234,76 +188,30 @@ impl Simulation {
             return Err(Error::TimeNotIncreasing { now: t_now, target: t_end });
         }
         let stroke = self.actuator.params.cylinder.stroke;
+        let temperature = self.actuator.params.gas.temperature;
         while self.time() < t_end {
             let phase = Phase { actuator: &self.actuator, openings: self.openings, mode: self.mode };
-            let t0 = self.solver.t();
-            let y0 = *self.solver.y();
-            self.solver.step(&phase, t_end).map_err(|e| solver_error(e, t0))?;
-            let t1 = self.solver.t();
-            let y1 = *self.solver.y();
-            check_state(&State::from_array(&y1), t1)?;
-
-            // Find the earliest event in (t0, t1].
-            let mut first: Option<(f64, Event)> = None;
-            let mut consider = |g0: f64, g1: f64, ev: Event, g: &dyn Fn(&[f64; 4]) -> f64| {
-                if g0 < 0.0 && g1 >= 0.0 {
-                    let te =
-                        locate_root(|t| g(&self.solver.interpolate(t)), t0, g0, t1, g1, EVENT_TIME_TOLERANCE);
-                    if first.is_none_or(|(tf, _)| te < tf) {
-                        first = Some((te, ev));
-                    }
-                }
+            let outcome = self.engine.step(&phase, t_end, watches)?;
+            let pinned = match self.mode {
+                Mode::Free => None,
+                Mode::AtLeftStop => Some(0.0),
+                Mode::AtRightStop => Some(stroke),
             };
-            match self.mode {
-                Mode::Free => {
-                    // Impact: x falls to 0, or to L.
-                    consider(-y0[0], -y1[0], Event::LeftStop, &|y| -y[0]);
-                    consider(y0[0] - stroke, y1[0] - stroke, Event::RightStop, &|y| y[0] - stroke);
+            let Some((te, event)) = outcome.event else {
+                let instants = grid.take_until(outcome.t1);
+                if !instants.is_empty() {
+                    sample(&self.engine.segment(instants, grid.interval, pinned));
                 }
-                mode => {
-                    let a = &self.actuator;
-                    let m0 = a.release_margin(&State::from_array(&y0), mode);
-                    let m1 = a.release_margin(&State::from_array(&y1), mode);
-                    // Released when the margin becomes strictly positive.
-                    if m0 <= 0.0 && m1 > 0.0 {
-                        let te = locate_root(
-                            |t| a.release_margin(&State::from_array(&self.solver.interpolate(t)), mode),
-                            t0,
-                            m0,
-                            t1,
-                            m1,
-                            EVENT_TIME_TOLERANCE,
-                        );
-                        first = Some((te, Event::Release));
-                    }
-                }
-            }
-            for (i, w) in watches.iter().enumerate() {
-                let (g0, g1) = (w.g(y0[0]), w.g(y1[0]));
-                if g0 < 0.0 && g1 >= 0.0 {
-                    let te = locate_root(
-                        |t| w.g(self.solver.interpolate(t)[0]),
-                        t0,
-                        g0,
-                        t1,
-                        g1,
-                        EVENT_TIME_TOLERANCE,
-                    );
-                    if first.is_none_or(|(tf, _)| te <= tf) {
-                        first = Some((te, Event::Watch(i)));
-                    }
-                }
-            }
-
-            let Some((te, event)) = first else {
-                grid.sample(&self.solver, self.mode, stroke, t1, &mut sample);
                 continue;
             };
-            grid.sample(&self.solver, self.mode, stroke, te, &mut sample);
-            let ye = State::from_array(&self.solver.interpolate(te));
+            let instants = grid.take_until(te);
+            if !instants.is_empty() {
+                sample(&self.engine.segment(instants, grid.interval, pinned));
+            }
+            let ye = self.engine.interpolate(te, temperature);
             match event {
                 Event::Watch(index) => {
-                    self.solver.restart(te, ye.to_array());
+                    self.engine.restart(te, &ye);
                     return Ok(Stop::Watch { index });
                 }
                 Event::LeftStop | Event::RightStop => {
@@ -311,26 +219,17 @@ impl Simulation {
                     let pinned = pin_to_stop(ye, mode, stroke);
                     self.mode_changes += 1;
                     self.mode = if self.actuator.releases(&pinned, mode) { Mode::Free } else { mode };
-                    self.solver.restart(te, pinned.to_array());
+                    self.engine.restart(te, &pinned);
                 }
                 Event::Release => {
                     self.mode_changes += 1;
                     self.mode = Mode::Free;
-                    self.solver.restart(te, ye.to_array());
+                    self.engine.restart(te, &ye);
                 }
             }
         }
         Ok(Stop::Reached)
     }
-}
-
-/// Events the driver watches.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Event {
-    LeftStop,
-    RightStop,
-    Release,
-    Watch(usize),
 }
 
 /// The state with x and v set to the stop's values when `mode` rests at a stop.
@@ -339,160 +238,5 @@ fn pin_to_stop(s: State, mode: Mode, stroke: f64) -> State {
         Mode::Free => s,
         Mode::AtLeftStop => State { x: 0.0, v: 0.0, ..s },
         Mode::AtRightStop => State { x: stroke, v: 0.0, ..s },
-    }
-}
-
-fn check_state(s: &State, t: f64) -> Result<(), Error> {
-    let ok = s.x.is_finite() && s.v.is_finite() && s.p1.is_finite() && s.p2.is_finite();
-    if !ok {
-        return Err(Error::NonPhysicalState { t, what: format!("non-finite state {s:?}") });
-    }
-    if s.p1 <= 0.0 || s.p2 <= 0.0 {
-        return Err(Error::NonPhysicalState {
-            t,
-            what: format!("non-positive pressure p1 = {} Pa, p2 = {} Pa", s.p1, s.p2),
-        });
-    }
-    Ok(())
-}
-
-fn solver_error(e: pneusim_ode::OdeError, t: f64) -> Error {
-    use pneusim_ode::OdeError as E;
-    match e {
-        E::StepSizeTooSmall { t, h } => Error::StepSizeTooSmall { t, step: h },
-        E::TooManySteps { t, max } => Error::TooManySteps { t, max_steps: max },
-        E::NonFinite { t } => {
-            Error::NonPhysicalState { t, what: "the equations gave a non-finite value".into() }
-        }
-        #[allow(unreachable_patterns)]
-        other => Error::NonPhysicalState { t, what: other.to_string() },
-    }
-}
-
-/// The output instants t_k = k·Δ for k = `next` … `last` not yet sampled.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct OutputGrid {
-    /// Spacing Δ [s].
-    pub interval: f64,
-    /// Index of the next instant to sample.
-    pub next: usize,
-    /// Index of the last instant.
-    pub last: usize,
-}
-
-impl OutputGrid {
-    /// A grid with no instants.
-    pub const NONE: OutputGrid = OutputGrid { interval: 1.0, next: 1, last: 0 };
-
-    /// The grid k·Δ, k = 0 … round(duration/Δ) (MODEL.md §8).
-    pub fn new(duration: f64, interval: f64) -> OutputGrid {
-        OutputGrid { interval, next: 0, last: (duration / interval).round() as usize }
-    }
-
-    /// The time of instant `k`.
-    #[inline]
-    pub fn time(&self, k: usize) -> f64 {
-        k as f64 * self.interval
-    }
-
-    /// The time of the last instant, round(duration/Δ)·Δ.
-    pub fn end(&self) -> f64 {
-        self.time(self.last)
-    }
-
-    /// Hands `sample` the unsampled instants up to and including `t1` with the dense output
-    /// of the solver's last step.
-    #[inline]
-    fn sample<F: FnMut(&Segment)>(
-        &mut self,
-        solver: &Rodas4<4>,
-        mode: Mode,
-        stroke: f64,
-        t1: f64,
-        sample: &mut F,
-    ) {
-        let start = self.next;
-        // The first instant after t1: floor(t1/Δ) + 1, corrected for rounding of k·Δ.
-        let mut end = ((t1 / self.interval).floor() as usize).saturating_add(1).min(self.last + 1).max(start);
-        while end > start && self.time(end - 1) > t1 {
-            end -= 1;
-        }
-        while end <= self.last && self.time(end) <= t1 {
-            end += 1;
-        }
-        self.next = end;
-        if self.next > start {
-            let pinned = match mode {
-                Mode::Free => None,
-                Mode::AtLeftStop => Some(0.0),
-                Mode::AtRightStop => Some(stroke),
-            };
-            sample(&Segment {
-                instants: start..self.next,
-                interval: self.interval,
-                dense: solver.dense_step(),
-                pinned,
-            });
-        }
-    }
-}
-
-/// A run of output instants t_k = k·Δ, k ∈ `instants`, inside one solver step, with that
-/// step's dense output.
-#[derive(Debug, Clone)]
-pub struct Segment {
-    /// Indices k of the instants.
-    pub instants: std::ops::Range<usize>,
-    /// Δ [s].
-    pub interval: f64,
-    /// The step's interpolant.
-    pub dense: DenseStep<4>,
-    /// At a stop: the position x it pins (v is then 0).
-    pub pinned: Option<f64>,
-}
-
-impl Segment {
-    /// The state at instant k.
-    pub fn state(&self, k: usize) -> State {
-        let mut s = State::from_array(&self.dense.eval(self.theta(k)));
-        if let Some(x) = self.pinned {
-            (s.x, s.v) = (x, 0.0);
-        }
-        s
-    }
-
-    #[inline]
-    fn theta(&self, k: usize) -> f64 {
-        let d = &self.dense;
-        if d.h > 0.0 { (k as f64 * self.interval - d.t_prev) / d.h } else { 0.0 }
-    }
-
-    /// Appends x, v, p1, p2 at the segment's instants to `columns[0..4]` (which must hold
-    /// exactly the instants before this segment), one state component at a time so that
-    /// each loop is a plain polynomial evaluation.
-    pub fn append_to(&self, columns: &mut [Vec<f64>; 4]) {
-        let d = &self.dense;
-        let n = self.instants.len();
-        // θ_j = (t_{k0+j} − t_prev)/h = a + j·b
-        let (a, b) = if d.h > 0.0 {
-            ((self.instants.start as f64 * self.interval - d.t_prev) / d.h, self.interval / d.h)
-        } else {
-            (0.0, 0.0)
-        };
-        for (i, column) in columns.iter_mut().enumerate() {
-            debug_assert_eq!(column.len(), self.instants.start);
-            match (i, self.pinned) {
-                (0, Some(x)) => column.extend(std::iter::repeat_n(x, n)),
-                (1, Some(_)) => column.extend(std::iter::repeat_n(0.0, n)),
-                _ => {
-                    let (y0, y1, q1, q2) = (d.y_prev[i], d.y[i], d.q1[i], d.q2[i]);
-                    column.extend((0..n).map(|j| {
-                        let th = a + j as f64 * b;
-                        let th1 = 1.0 - th;
-                        th1 * y0 + th * (y1 + th1 * (q1 + th * q2))
-                    }));
-                }
-            }
-        }
     }
 }

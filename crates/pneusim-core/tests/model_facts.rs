@@ -47,7 +47,13 @@ fn closed_valve_no_leakage_no_motion_keeps_pressures() {
 fn leakage_with_piston_held_conserves_total_mass_and_equalises() {
     // Piston at the left stop, held there by p2 > p1.
     let s = tight(Scenario {
-        initial: Initial { position: 0.0, velocity: 0.0, p1: 2.0 * BAR, p2: 5.0 * BAR },
+        initial: Initial {
+            position: 0.0,
+            velocity: 0.0,
+            p1: 2.0 * BAR,
+            p2: 5.0 * BAR,
+            ..Scenario::default().initial
+        },
         ..Scenario::default()
     });
     let mut sim = sim(&s);
@@ -75,7 +81,13 @@ fn closed_chambers_isothermal_keep_p_times_v() {
     s.params.leakage.gap = 0.0;
     s.params.load.coulomb_friction = 0.0;
     s.params.load.viscous_friction = 0.0;
-    s.initial = Initial { position: 0.15, velocity: 0.8, p1: 3.0 * BAR, p2: 3.0 * BAR };
+    s.initial = Initial {
+        position: 0.15,
+        velocity: 0.8,
+        p1: 3.0 * BAR,
+        p2: 3.0 * BAR,
+        ..Scenario::default().initial
+    };
     let a = Actuator::new(&s.params);
     let mut sim = sim(&s);
     let (v1, v2) = a.volumes(0.15);
@@ -133,7 +145,7 @@ fn small_oscillation_frequency_matches_analytic() {
     // Equilibrium with a load force balancing the pressure difference.
     let area = s.params.cylinder.area();
     s.params.load.force = (p1 - p2) * area;
-    s.initial = Initial { position: xe, velocity: 1e-3, p1, p2 };
+    s.initial = Initial { position: xe, velocity: 1e-3, p1, p2, ..s.initial };
     let a = Actuator::new(&s.params);
     let (v1, v2) = a.volumes(xe);
     let omega = (area * area * (p1 / v1 + p2 / v2) / s.params.load.mass).sqrt();
@@ -221,7 +233,13 @@ fn impact_at_right_stop_is_inelastic_and_holds() {
 fn entering_a_stop_pushed_away_leaves_the_piston_free() {
     // Start at x = L moving right, but with p2 ≫ p1: free at once with v = 0.
     let s = Scenario {
-        initial: Initial { position: 0.3, velocity: 0.5, p1: 1.0 * BAR, p2: 6.0 * BAR },
+        initial: Initial {
+            position: 0.3,
+            velocity: 0.5,
+            p1: 1.0 * BAR,
+            p2: 6.0 * BAR,
+            ..Scenario::default().initial
+        },
         ..Scenario::default()
     };
     let sim = sim(&s);

@@ -376,6 +376,20 @@ impl Reader<'_> {
         for (spec, g) in std::mem::take(&mut self.gauges) {
             (spec.set)(&mut self.scenario, Measure::Gauge(g).resolve(exhaust));
         }
+        // Defaults that follow another parameter (T_w, T1, T2 follow gas.temperature); an
+        // invalid leader is reported once, not again through its followers.
+        for (key, leader) in parameters::FOLLOWS {
+            if self.seen.contains_key(*key) {
+                continue;
+            }
+            let spec = |k: &str| k.split_once('.').and_then(|(sec, k)| parameters::find(sec, k));
+            if let (Some(follower), Some(leader)) = (spec(key), spec(leader)) {
+                let value = (leader.get)(&self.scenario);
+                if leader.range.contains(value) {
+                    (follower.set)(&mut self.scenario, value);
+                }
+            }
+        }
         // Ranges of single values and command values first, from the scenario as read.
         let own_range_ok = |key: &str, s: &Scenario| {
             let spec = key.split_once('.').and_then(|(sec, k)| parameters::find(sec, k));

@@ -84,10 +84,11 @@ const SONIC_CONDUCTANCE: &[Unit] = &[
     u(&["m³/(s·Pa)", "m^3/(s*Pa)", "m3/(s*Pa)", "m³/(s*Pa)"], 1.0, false),
     u(&["dm³/(s·bar)", "dm^3/(s*bar)", "dm3/(s*bar)", "l/(s*bar)", "l/(s·bar)", "dm³/(s*bar)"], 1e-8, true),
 ];
+const HEAT_TRANSFER: &[Unit] = &[u(&["W/(m²·K)", "W/(m^2*K)", "W/(m2*K)", "W/m^2/K", "W/(m²*K)"], 1.0, true)];
 const DIMENSIONLESS: &[Unit] = &[u(&["%"], 1e-2, false)];
 
 /// Every quantity, for looking up which quantity a misplaced unit belongs to.
-const ALL_QUANTITIES: [Quantity; 14] = Quantity::ALL;
+const ALL_QUANTITIES: [Quantity; 15] = Quantity::ALL;
 
 /// The units a scenario file may use for `q`, canonical spelling first in each entry.
 pub fn units_for(q: Quantity) -> &'static [Unit] {
@@ -103,6 +104,7 @@ pub fn units_for(q: Quantity) -> &'static [Unit] {
         Quantity::Damping => DAMPING,
         Quantity::Temperature => TEMPERATURE,
         Quantity::GasConstant => GAS_CONSTANT,
+        Quantity::HeatTransferCoefficient => HEAT_TRANSFER,
         Quantity::Viscosity => VISCOSITY,
         Quantity::SonicConductance => SONIC_CONDUCTANCE,
         Quantity::Dimensionless => DIMENSIONLESS,
@@ -123,6 +125,7 @@ pub fn quantity_name(q: Quantity) -> &'static str {
         Quantity::Damping => "a viscous friction coefficient",
         Quantity::Temperature => "a temperature",
         Quantity::GasConstant => "a specific gas constant",
+        Quantity::HeatTransferCoefficient => "a heat transfer coefficient",
         Quantity::Viscosity => "a dynamic viscosity",
         Quantity::SonicConductance => "a sonic conductance",
         Quantity::Dimensionless => "a dimensionless number",

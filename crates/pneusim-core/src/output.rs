@@ -1,0 +1,145 @@
+//! The output grid t_k = k·Δ (MODEL.md §8) and the pieces of dense output that fill it.
+
+use pneusim_ode::DenseStep;
+
+use crate::model::{Layout, State};
+
+/// The output instants t_k = k·Δ for k = `next` … `last` not yet sampled.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct OutputGrid {
+    /// Spacing Δ [s].
+    pub interval: f64,
+    /// Index of the next instant to sample.
+    pub next: usize,
+    /// Index of the last instant.
+    pub last: usize,
+}
+
+impl OutputGrid {
+    /// A grid with no instants.
+    pub const NONE: OutputGrid = OutputGrid { interval: 1.0, next: 1, last: 0 };
+
+    /// The grid k·Δ, k = 0 … round(duration/Δ) (MODEL.md §8).
+    pub fn new(duration: f64, interval: f64) -> OutputGrid {
+        OutputGrid { interval, next: 0, last: (duration / interval).round() as usize }
+    }
+
+    /// The time of instant `k`.
+    #[inline]
+    pub fn time(&self, k: usize) -> f64 {
+        k as f64 * self.interval
+    }
+
+    /// The time of the last instant, round(duration/Δ)·Δ.
+    pub fn end(&self) -> f64 {
+        self.time(self.last)
+    }
+
+    /// Marks the unsampled instants up to and including `t1` as sampled and returns them.
+    #[inline]
+    pub fn take_until(&mut self, t1: f64) -> std::ops::Range<usize> {
+        let start = self.next;
+        // The first instant after t1: floor(t1/Δ) + 1, corrected for rounding of k·Δ.
+        let mut end = ((t1 / self.interval).floor() as usize).saturating_add(1).min(self.last + 1).max(start);
+        while end > start && self.time(end - 1) > t1 {
+            end -= 1;
+        }
+        while end <= self.last && self.time(end) <= t1 {
+            end += 1;
+        }
+        self.next = end;
+        start..end
+    }
+}
+
+/// A run of output instants t_k = k·Δ, k ∈ `instants`, inside one solver step, with that
+/// step's dense output (first `n` states of (x, v, p1, p2, T1, T2)).
+#[derive(Debug, Clone)]
+pub struct Segment {
+    /// Indices k of the instants.
+    pub instants: std::ops::Range<usize>,
+    /// Δ [s].
+    pub interval: f64,
+    /// At a stop: the position x it pins (v is then 0).
+    pub pinned: Option<f64>,
+    /// Number of states.
+    n: usize,
+    t_prev: f64,
+    h: f64,
+    y0: [f64; Layout::MAX_LEN],
+    y1: [f64; Layout::MAX_LEN],
+    q1: [f64; Layout::MAX_LEN],
+    q2: [f64; Layout::MAX_LEN],
+}
+
+impl Segment {
+    /// The segment of `instants` on the interpolant `dense` of one step.
+    pub fn new<const N: usize>(
+        instants: std::ops::Range<usize>,
+        interval: f64,
+        dense: &DenseStep<N>,
+        pinned: Option<f64>,
+    ) -> Segment {
+        let pad = |a: &[f64; N]| std::array::from_fn(|i| if i < N { a[i] } else { 0.0 });
+        Segment {
+            instants,
+            interval,
+            pinned,
+            n: N,
+            t_prev: dense.t_prev,
+            h: dense.h,
+            y0: pad(&dense.y_prev),
+            y1: pad(&dense.y),
+            q1: pad(&dense.q1),
+            q2: pad(&dense.q2),
+        }
+    }
+
+    /// Number of states it carries.
+    pub fn len(&self) -> usize {
+        self.n
+    }
+
+    /// Never empty.
+    pub fn is_empty(&self) -> bool {
+        false
+    }
+
+    #[inline]
+    fn component(&self, i: usize, theta: f64) -> f64 {
+        let th1 = 1.0 - theta;
+        th1 * self.y0[i] + theta * (self.y1[i] + th1 * (self.q1[i] + theta * self.q2[i]))
+    }
+
+    /// The state at instant k; `temperature` fills T1, T2 when the segment has none.
+    pub fn state(&self, k: usize, temperature: f64) -> State {
+        let theta = if self.h > 0.0 { (k as f64 * self.interval - self.t_prev) / self.h } else { 0.0 };
+        let y: Vec<f64> = (0..self.n).map(|i| self.component(i, theta)).collect();
+        let mut s = State::from_slice(&y, temperature);
+        if let Some(x) = self.pinned {
+            (s.x, s.v) = (x, 0.0);
+        }
+        s
+    }
+
+    /// Appends the states at the segment's instants to `columns` (one per state, each
+    /// holding exactly the instants before this segment), one state component at a time so
+    /// that each loop is a plain polynomial evaluation.
+    pub fn append_to(&self, columns: &mut [Vec<f64>]) {
+        let n = self.instants.len();
+        // θ_j = (t_{k0+j} − t_prev)/h = a + j·b
+        let (a, b) = if self.h > 0.0 {
+            ((self.instants.start as f64 * self.interval - self.t_prev) / self.h, self.interval / self.h)
+        } else {
+            (0.0, 0.0)
+        };
+        for (i, column) in columns.iter_mut().enumerate().take(self.n) {
+            debug_assert_eq!(column.len(), self.instants.start);
+            match (i, self.pinned) {
+                (0, Some(x)) => column.extend(std::iter::repeat_n(x, n)),
+                (1, Some(_)) => column.extend(std::iter::repeat_n(0.0, n)),
+                _ => column.extend((0..n).map(|j| self.component(i, a + j as f64 * b))),
+            }
+        }
+    }
+}
