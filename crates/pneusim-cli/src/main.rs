@@ -30,6 +30,7 @@ struct Cli {
 
 const EXAMPLES: &str = "Examples:
   pneusim paper --out figures          reproduce the paper's six experiments (CSV, PNG, report.md)
+  pneusim paper --out figures --compare   also overlay the isothermal, polytropic and energy levels
   pneusim run my.toml --out results    run a scenario: results/my.csv and results/my.png
   pneusim check my.toml                validate and print every resolved parameter with its unit
   pneusim reference                    every scenario key with unit, default and allowed range
@@ -61,6 +62,10 @@ enum Command {
         /// Output directory (created if missing).
         #[arg(long, short, value_name = "DIR")]
         out: PathBuf,
+        /// Also run every preset on the isothermal, polytropic and energy levels and overlay
+        /// the three in one figure per preset, DIR/<preset>_levels.<format>.
+        #[arg(long)]
+        compare: bool,
         /// Figure format.
         #[arg(long, value_enum, default_value_t = Format::Png)]
         format: Format,
@@ -93,7 +98,7 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Run { files, out, no_plot, format } => cmd_run(&files, &out, (!no_plot).then_some(format)),
-        Command::Paper { out, format } => cmd_paper(&out, format),
+        Command::Paper { out, format, compare } => cmd_paper(&out, format, compare),
         Command::Check { files } => cmd_check(&files),
         Command::Reference => {
             print!("{}", pneusim_scenario::scenario_reference_markdown());
@@ -151,9 +156,10 @@ fn figure_title(inp: &Input) -> String {
     }
 }
 
-fn cmd_paper(out: &Path, format: Format) -> Result<(), Failure> {
+fn cmd_paper(out: &Path, format: Format, compare: bool) -> Result<(), Failure> {
     let inputs = input::presets()?;
     let results = input::run_all(&inputs)?;
+    let comparisons = if compare { Some(level_comparisons(&inputs)?) } else { None };
     let mut entries = Vec::new();
     for (inp, res) in inputs.iter().zip(results) {
         let written = write_outputs(out, inp, &res.trace, Some(format))?;
@@ -168,10 +174,39 @@ fn cmd_paper(out: &Path, format: Format) -> Result<(), Failure> {
             trace: res.trace,
         });
     }
+    for (inp, traces) in inputs.iter().zip(comparisons.iter().flatten()) {
+        let path = out.join(format!("{}_levels.{}", inp.stem, format.extension()));
+        let labelled: Vec<(&str, &pneusim_core::trace::Trace)> = traces.iter().map(|(l, t)| (*l, t)).collect();
+        let title = format!("{}: isothermal, polytropic and energy levels", inp.scenario.name);
+        plot::comparison_figure(&labelled, &title, &path).map_err(Failure::Plot)?;
+        println!("wrote {}", path.display());
+    }
     let report_path = out.join("report.md");
     std::fs::write(&report_path, report::paper_report(&entries)).map_err(|e| Failure::io(&report_path, e))?;
     println!("wrote {}", report_path.display());
     Ok(())
+}
+
+/// Each preset run on every thermodynamic level (MODEL.md §4, §13), labelled by level.
+fn level_comparisons(
+    inputs: &[Input],
+) -> Result<Vec<Vec<(&'static str, pneusim_core::trace::Trace)>>, Failure> {
+    use pneusim_core::params::ThermodynamicModel;
+    inputs
+        .iter()
+        .map(|inp| {
+            ThermodynamicModel::ALL
+                .iter()
+                .map(|&(model, name)| {
+                    let mut s = inp.scenario.clone();
+                    s.params.thermodynamics.model = model;
+                    pneusim_core::run::run(&s)
+                        .map(|r| (name, r.trace))
+                        .map_err(|error| Failure::Simulation { name: format!("{} ({name})", s.name), error })
+                })
+                .collect()
+        })
+        .collect()
 }
 
 fn file_name(p: &Path) -> String {

@@ -106,7 +106,6 @@ pub fn paper_figure(trace: &Trace, title: &str, path: &Path) -> Result<(), PlotE
 
 /// Draws several traces overlaid in the layout of [`paper_figure`], one colour per trace;
 /// p1 and F_c solid, p2 and v dashed. `traces` holds (legend label, trace) pairs.
-#[allow(dead_code)] // for the thermodynamic-level comparison, not yet called by main.rs
 pub fn comparison_figure(traces: &[(&str, &Trace)], title: &str, path: &Path) -> Result<(), PlotError> {
     if traces.is_empty() {
         return Err(PlotError::NoTraces { path: path.to_path_buf() });

@@ -180,3 +180,17 @@ fn help_explains_the_commands() {
         assert!(text.contains(c), "--help lacks `{c}`");
     }
 }
+
+#[test]
+fn paper_compare_overlays_the_thermodynamic_levels() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("figures");
+    let o = pneusim(&["paper", "--out", out.to_str().unwrap(), "--compare", "--format", "svg"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    for n in ["fig3_end_to_end", "fig8_stop_mid"] {
+        let svg = std::fs::read_to_string(out.join(format!("{n}_levels.svg"))).unwrap();
+        for level in ["isothermal", "polytropic", "energy"] {
+            assert!(svg.contains(level), "{n}_levels.svg has no `{level}` legend entry");
+        }
+    }
+}
