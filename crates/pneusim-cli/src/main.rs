@@ -176,7 +176,8 @@ fn cmd_paper(out: &Path, format: Format, compare: bool) -> Result<(), Failure> {
     }
     for (inp, traces) in inputs.iter().zip(comparisons.iter().flatten()) {
         let path = out.join(format!("{}_levels.{}", inp.stem, format.extension()));
-        let labelled: Vec<(&str, &pneusim_core::trace::Trace)> = traces.iter().map(|(l, t)| (*l, t)).collect();
+        let labelled: Vec<(&str, &pneusim_core::trace::Trace)> =
+            traces.iter().map(|(l, t)| (*l, t)).collect();
         let title = format!("{}: isothermal, polytropic and energy levels", inp.scenario.name);
         plot::comparison_figure(&labelled, &title, &path).map_err(Failure::Plot)?;
         println!("wrote {}", path.display());

@@ -18,13 +18,28 @@ pub(crate) struct Phase<'a> {
     pub actuator: &'a Actuator,
     pub openings: Openings,
     pub mode: Mode,
+    /// Spool command u ∈ [−1, 1] the spool follows (second-order valve dynamics only; with
+    /// ideal dynamics `openings` already hold its effect).
+    pub spool_command: f64,
+    /// Sliding direction d = ±1 of a free piston, for the Stribeck friction (model-reference.md §15.3;
+    /// unused by the smooth law).
+    pub direction: f64,
 }
 
 impl<const N: usize> OdeSystem<N> for Phase<'_> {
     #[inline]
     fn rhs(&self, _t: f64, y: &[f64; N]) -> [f64; N] {
-        let s = State::from_slice(y, self.actuator.params.gas.temperature);
-        self.actuator.derivatives(&s, &self.openings, self.mode).to_vector()
+        let layout = self.actuator.layout();
+        let s = layout.read(y, self.actuator.params.gas.temperature);
+        if layout.has_spool() {
+            // Openings from the spool position, plus the spool's own equations (crate::spool).
+            let openings = self.actuator.spool.openings(s.spool);
+            let mut d = self.actuator.derivatives_sliding(&s, &openings, self.mode, self.direction);
+            (d.spool, d.spool_rate) =
+                self.actuator.spool.derivatives(s.spool, s.spool_rate, self.spool_command);
+            return layout.vector(&d);
+        }
+        self.actuator.derivatives_sliding(&s, &self.openings, self.mode, self.direction).to_vector()
     }
 
     #[inline]
@@ -32,7 +47,12 @@ impl<const N: usize> OdeSystem<N> for Phase<'_> {
         if N == 4 && self.actuator.has_analytic_jacobian() {
             let temperature = self.actuator.params.gas.temperature;
             let (s, fs) = (State::from_slice(y, temperature), State::from_slice(f, temperature));
-            let j4 = self.actuator.jacobian(&s, &self.openings, self.mode, &fs);
+            let mut j4 = self.actuator.jacobian(&s, &self.openings, self.mode, &fs);
+            if self.mode == Mode::Free && self.actuator.sticks() {
+                // Friction slope of this sliding phase's direction (model-reference.md §15.3).
+                j4[1][1] =
+                    -self.actuator.friction_slope(s.v, self.direction) / self.actuator.params.load.mass;
+            }
             std::array::from_fn(|i| std::array::from_fn(|j| j4[i][j]))
         } else {
             let scales: [f64; N] = self.actuator.state_scales();
@@ -68,6 +88,10 @@ pub(crate) enum Event {
     LeftStop,
     RightStop,
     Release,
+    /// v reaches 0 in a sliding phase (Stribeck friction): stick, or reverse (model-reference.md §15.3).
+    Stick,
+    /// The spool reaches an end of its stroke, |s| = 1 (second-order valve dynamics).
+    SpoolStop,
     Watch(usize),
 }
 
@@ -103,67 +127,79 @@ pub(crate) fn new_engine(
 ) -> Box<dyn Engine> {
     fn make<const N: usize>(s: &State, a: &Actuator, rtol: f64, atol: f64, opts: Options) -> Box<dyn Engine> {
         let scales: [f64; N] = a.state_scales();
-        Box::new(Rodas4::new(
-            0.0,
-            s.to_vector::<N>(),
-            Tolerances { rtol, atol: scales.map(|x| x * atol) },
-            opts,
-        ))
+        let layout = a.layout();
+        Box::new(Solver {
+            ode: Rodas4::new(
+                0.0,
+                layout.vector::<N>(s),
+                Tolerances { rtol, atol: scales.map(|x| x * atol) },
+                opts,
+            ),
+            layout,
+        })
     }
-    match layout {
-        Layout::Mechanical => make::<4>(s, actuator, rtol, atol, opts),
-        Layout::WithTemperatures => make::<6>(s, actuator, rtol, atol, opts),
+    match layout.len() {
+        4 => make::<4>(s, actuator, rtol, atol, opts),
+        6 => make::<6>(s, actuator, rtol, atol, opts),
+        _ => make::<8>(s, actuator, rtol, atol, opts),
     }
 }
 
-impl<const N: usize> Engine for Rodas4<N>
+/// The RODAS4 solver of `N` states with the layout that names them (`N = layout.len()`; a
+/// 6-state vector is either (x, v, p1, p2, T1, T2) or (x, v, p1, p2, s, ṡ)).
+struct Solver<const N: usize> {
+    ode: Rodas4<N>,
+    layout: Layout,
+}
+
+impl<const N: usize> Engine for Solver<N>
 where
     for<'a> Phase<'a>: OdeSystem<N>,
 {
     fn t(&self) -> f64 {
-        Rodas4::t(self)
+        self.ode.t()
     }
 
     fn state(&self, temperature: f64) -> State {
-        State::from_slice(self.y(), temperature)
+        self.layout.read(self.ode.y(), temperature)
     }
 
     fn interpolate(&self, t: f64, temperature: f64) -> State {
-        State::from_slice(&Rodas4::interpolate(self, t), temperature)
+        self.layout.read(&self.ode.interpolate(t), temperature)
     }
 
     fn restart(&mut self, t: f64, s: &State) {
-        Rodas4::restart(self, t, s.to_vector::<N>());
+        self.ode.restart(t, self.layout.vector::<N>(s));
     }
 
     fn stats(&self) -> Stats {
-        Rodas4::stats(self)
+        self.ode.stats()
     }
 
     fn step(&mut self, phase: &Phase, t_end: f64, watches: &[PositionWatch]) -> Result<StepOutcome, Error> {
-        let t0 = Rodas4::t(self);
-        let y0 = *self.y();
-        Rodas4::step(self, phase, t_end).map_err(|e| solver_error(e, t0))?;
-        let t1 = Rodas4::t(self);
-        let y1 = *self.y();
+        let layout = self.layout;
+        let t0 = self.ode.t();
+        let y0 = *self.ode.y();
+        self.ode.step(phase, t_end).map_err(|e| solver_error(e, t0))?;
+        let t1 = self.ode.t();
+        let y1 = *self.ode.y();
         let temperature = phase.actuator.params.gas.temperature;
-        check_state(&State::from_slice(&y1, temperature), t1)?;
+        check_state(&layout.read(&y1, temperature), t1)?;
         let stroke = phase.actuator.params.cylinder.stroke;
         // At a stop: released when the margin becomes strictly positive.
         let mut first: Option<(f64, Event)> = None;
         if phase.mode != Mode::Free {
             let (a, mode) = (phase.actuator, phase.mode);
-            let margin = |y: &[f64; N]| a.release_margin(&State::from_slice(y, temperature), mode);
+            let margin = |y: &[f64; N]| a.release_margin(&layout.read(y, temperature), mode);
             let (m0, m1) = (margin(&y0), margin(&y1));
             if m0 <= 0.0 && m1 > 0.0 {
-                let g = |t| margin(&Rodas4::interpolate(self, t));
+                let g = |t| margin(&self.ode.interpolate(t));
                 first = Some((locate_root(g, t0, m0, t1, m1, EVENT_TIME_TOLERANCE), Event::Release));
             }
         }
         let mut consider = |g0: f64, g1: f64, ev: Event, g: &dyn Fn(&[f64; N]) -> f64, ties_win: bool| {
             if g0 < 0.0 && g1 >= 0.0 {
-                let te =
-                    locate_root(|t| g(&Rodas4::interpolate(self, t)), t0, g0, t1, g1, EVENT_TIME_TOLERANCE);
+                let te = locate_root(|t| g(&self.ode.interpolate(t)), t0, g0, t1, g1, EVENT_TIME_TOLERANCE);
                 if first.is_none_or(|(tf, _)| te < tf || (ties_win && te == tf)) {
                     first = Some((te, ev));
                 }
@@ -173,21 +209,57 @@ where
             // Impact: x falls to 0, or rises to L.
             consider(-y0[0], -y1[0], Event::LeftStop, &|y| -y[0], false);
             consider(y0[0] - stroke, y1[0] - stroke, Event::RightStop, &|y| y[0] - stroke, false);
+            if phase.actuator.sticks() {
+                // Stribeck: v falls to 0 from the sliding direction d, g = −d·v.
+                let d = phase.direction;
+                consider(-d * y0[1], -d * y1[1], Event::Stick, &|y| -d * y[1], false);
+            }
+        }
+        if layout.has_spool() {
+            // Spool end stops: s rises to +1, or falls to −1 (crate::spool).
+            let i = N - 2;
+            consider(y0[i] - 1.0, y1[i] - 1.0, Event::SpoolStop, &|y| y[i] - 1.0, false);
+            consider(-1.0 - y0[i], -1.0 - y1[i], Event::SpoolStop, &|y| -1.0 - y[i], false);
         }
         for (i, w) in watches.iter().enumerate() {
             consider(w.g(y0[0]), w.g(y1[0]), Event::Watch(i), &|y| w.g(y[0]), true);
+        }
+        if phase.mode == Mode::Free {
+            // A step that starts at a stop it has just rebounded from (g = 0, moving away) and
+            // ends beyond it flew out and back inside the step (model-reference.md §15.1): bracket the
+            // return impact from the apex, where v = 0.
+            let returns = [(Event::LeftStop, 1.0), (Event::RightStop, -1.0)];
+            for (ev, away) in returns {
+                let g = |y: &[f64; N]| if away > 0.0 { -y[0] } else { y[0] - stroke };
+                let (g0, g1) = (g(&y0), g(&y1));
+                let (w0, w1) = (away * y0[1], away * y1[1]);
+                if g0 == 0.0 && g1 > 0.0 && w0 > 0.0 && w1 < 0.0 {
+                    let vel = |t| away * self.ode.interpolate(t)[1];
+                    let t_apex = locate_root(vel, t0, w0, t1, w1, EVENT_TIME_TOLERANCE);
+                    let gt = |t| g(&self.ode.interpolate(t));
+                    let ga = gt(t_apex);
+                    let te = if ga < 0.0 {
+                        locate_root(gt, t_apex, ga, t1, g1, EVENT_TIME_TOLERANCE)
+                    } else {
+                        t_apex
+                    };
+                    if first.is_none_or(|(tf, _)| te < tf) {
+                        first = Some((te, ev));
+                    }
+                }
+            }
         }
         Ok(StepOutcome { t1, event: first })
     }
 
     fn segment(&self, instants: std::ops::Range<usize>, interval: f64, pinned: Option<f64>) -> Segment {
-        Segment::new(instants, interval, &self.dense_step(), pinned)
+        Segment::new(instants, interval, &self.ode.dense_step(), pinned, self.layout)
     }
 }
 
 /// Checks that a state is finite with positive pressures (and temperatures).
 pub(crate) fn check_state(s: &State, t: f64) -> Result<(), Error> {
-    let all = [s.x, s.v, s.p1, s.p2, s.t1, s.t2];
+    let all = [s.x, s.v, s.p1, s.p2, s.t1, s.t2, s.spool, s.spool_rate];
     if !all.iter().all(|v| v.is_finite()) {
         return Err(Error::NonPhysicalState { t, what: format!("non-finite state {s:?}") });
     }

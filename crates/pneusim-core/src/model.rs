@@ -8,7 +8,7 @@
 
 use crate::iso6358::Iso6358Law;
 use crate::orifice::OrificeLaw;
-use crate::params::{ActuatorParams, FlowModel, ThermodynamicModel};
+use crate::params::{ActuatorParams, FlowModel, FrictionModel, ThermodynamicModel};
 use crate::valve::Openings;
 
 pub use crate::state::{Layout, Mode, State};
@@ -91,6 +91,8 @@ pub struct Actuator {
     pub params: ActuatorParams,
     /// Flow law of the valve paths.
     pub flow: FlowLaw,
+    /// Spool dynamics and opening characteristic of the valve ([`crate::spool`]).
+    pub spool: crate::spool::Spool,
     /// Piston area, A [m²].
     pub area: f64,
     /// R·T [J/kg].
@@ -122,7 +124,8 @@ impl Actuator {
                 valve.laminar_ratio,
             )),
         };
-        Actuator { params: *params, flow, area: cyl.area(), rt, leakage_coefficient }
+        let spool = crate::spool::Spool::new(valve);
+        Actuator { params: *params, flow, spool, area: cyl.area(), rt, leakage_coefficient }
     }
 
     /// Chamber volumes V1 = V01 + A·x, V2 = V02 + A·(L − x) [m³].
@@ -144,20 +147,92 @@ impl Actuator {
         (s.p1 - s.p2) * self.area
     }
 
-    /// Net force on the piston before friction, F_net = F_c − F_load [N].
+    /// Net force on the piston before friction, F_net = F_c − F_load(x) [N], with
+    /// F_load(x) = F + k·(x − x0) + M·g·sin θ ([`crate::load::external_force`], model-reference.md §15.2).
+    /// The one place the motion equation and the release rules take F_net from.
     #[inline]
     pub fn net_force(&self, s: &State) -> f64 {
-        self.cylinder_force(s) - self.params.load.force
+        self.cylinder_force(s) - crate::load::external_force(&self.params.load, s.x)
     }
 
-    /// Friction F_f(v) = c_v·v + F_C·tanh(v/v_s) [N] (MODEL.md §6, smoothed Coulomb).
+    /// Friction F_f(v) [N] of the law `load.friction_model` ([`crate::friction`]):
+    /// smooth, c_v·v + F_C·tanh(v/v_s) (MODEL.md §6); stribeck, sliding in the direction of v
+    /// (only the viscous part at v = 0, where the stuck mode's reaction takes over).
     #[inline]
     pub fn friction(&self, v: f64) -> f64 {
+        let direction = if v > 0.0 {
+            1.0
+        } else if v < 0.0 {
+            -1.0
+        } else {
+            0.0
+        };
+        self.friction_sliding(v, direction)
+    }
+
+    /// Friction F_f(v) [N] while sliding in direction `direction` (±1; used by the Stribeck
+    /// law only, whose Coulomb part has the sign of the sliding phase, not of v, so that it is
+    /// smooth through v = 0 inside a solver step).
+    #[inline]
+    pub fn friction_sliding(&self, v: f64, direction: f64) -> f64 {
         let l = &self.params.load;
-        let z = v / l.coulomb_smoothing_velocity;
-        // tanh(z) rounds to ±1 for |z| > 19.1; skip the call on the fast strokes.
-        let smooth = if z.abs() > 20.0 { z.signum() } else { z.tanh() };
-        l.viscous_friction * v + l.coulomb_friction * smooth
+        match l.friction_model {
+            FrictionModel::Smooth => crate::friction::smooth(v, l),
+            FrictionModel::Stribeck => crate::friction::stribeck(v, direction, l),
+        }
+    }
+
+    /// dF_f/dv [N·s/m] of [`Actuator::friction_sliding`].
+    #[inline]
+    pub fn friction_slope(&self, v: f64, direction: f64) -> f64 {
+        let l = &self.params.load;
+        match l.friction_model {
+            FrictionModel::Smooth => crate::friction::smooth_slope(v, l),
+            FrictionModel::Stribeck => crate::friction::stribeck_slope(v, direction, l),
+        }
+    }
+
+    /// Whether the friction law has a true stuck mode in mid-stroke (Stribeck).
+    #[inline]
+    pub fn sticks(&self) -> bool {
+        self.params.load.friction_model == FrictionModel::Stribeck
+    }
+
+    /// The force |F_net| must exceed to release a piston resting at a stop or stuck:
+    /// F_C with the smooth law (the paper's rule, MODEL.md §6), F_S with the Stribeck law
+    /// (static friction holds a resting piston, model-reference.md §15.3) [N].
+    #[inline]
+    pub fn breakaway_force(&self) -> f64 {
+        let l = &self.params.load;
+        match l.friction_model {
+            FrictionModel::Smooth => l.coulomb_friction,
+            FrictionModel::Stribeck => l.static_friction,
+        }
+    }
+
+    /// Sliding direction of a free piston in state `s` (±1): the sign of v, or at v = 0 the
+    /// sign of F_net (the way it will start to move); 0 if both are 0.
+    pub fn slide_direction(&self, s: &State) -> f64 {
+        let d = if s.v != 0.0 { s.v } else { self.net_force(s) };
+        if d > 0.0 {
+            1.0
+        } else if d < 0.0 {
+            -1.0
+        } else {
+            0.0
+        }
+    }
+
+    /// dy/dt as [`Actuator::derivatives`], with the friction of a sliding phase in direction
+    /// `direction` ([`Actuator::friction_sliding`]). Identical to `derivatives` for the smooth
+    /// friction law.
+    #[inline]
+    pub fn derivatives_sliding(&self, s: &State, o: &Openings, mode: Mode, direction: f64) -> State {
+        let mut d = self.derivatives(s, o, mode);
+        if mode == Mode::Free && self.sticks() {
+            d.v = (self.net_force(s) - self.friction_sliding(s.v, direction)) / self.params.load.mass;
+        }
+        d
     }
 
     /// Laminar leakage across the piston, G = h³·π·D·(p1² − p2²)/(24·μ·R·T·l_s) [kg/s],
@@ -215,7 +290,7 @@ impl Actuator {
                 let f = self.net_force(s) - self.friction(s.v);
                 (s.v, f / self.params.load.mass, s.v)
             }
-            Mode::AtLeftStop | Mode::AtRightStop => (0.0, 0.0, 0.0),
+            Mode::AtLeftStop | Mode::AtRightStop | Mode::Stuck => (0.0, 0.0, 0.0),
         };
         let av = self.area * v;
         let (dp1, dp2) = match self.params.thermodynamics.model {
@@ -238,10 +313,19 @@ impl Actuator {
             }
             ThermodynamicModel::Energy => {
                 let (c1, c2) = self.energy_balances(s, o, v1, v2, av);
-                return State { x: dx, v: dv, p1: c1.0, p2: c2.0, t1: c1.1, t2: c2.1 };
+                return State {
+                    x: dx,
+                    v: dv,
+                    p1: c1.0,
+                    p2: c2.0,
+                    t1: c1.1,
+                    t2: c2.1,
+                    spool: 0.0,
+                    spool_rate: 0.0,
+                };
             }
         };
-        State { x: dx, v: dv, p1: dp1, p2: dp2, t1: 0.0, t2: 0.0 }
+        State { x: dx, v: dv, p1: dp1, p2: dp2, t1: 0.0, t2: 0.0, spool: 0.0, spool_rate: 0.0 }
     }
 
     /// (dp_i/dt, dT_i/dt) of both chambers on the energy level (MODEL.md §13), with
@@ -298,12 +382,10 @@ impl Actuator {
         )
     }
 
-    /// The state layout of this actuator's thermodynamic level.
+    /// The state layout of this actuator's thermodynamic level and valve dynamics.
+    #[inline]
     pub fn layout(&self) -> Layout {
-        match self.params.thermodynamics.model {
-            ThermodynamicModel::Energy => Layout::WithTemperatures,
-            _ => Layout::Mechanical,
-        }
+        Layout::of(self.params.thermodynamics.model == ThermodynamicModel::Energy, self.spool.dynamic)
     }
 
     /// Whether [`Actuator::jacobian`] is exact for this actuator (isothermal level with the
@@ -350,11 +432,14 @@ impl Actuator {
         let v = match mode {
             Mode::Free => {
                 let l = &self.params.load;
-                let z = s.v / l.coulomb_smoothing_velocity;
-                let sech2 = if z.abs() > 20.0 { 0.0 } else { 1.0 / z.cosh().powi(2) };
                 j[0][1] = 1.0;
-                j[1][1] = -(l.viscous_friction + l.coulomb_friction / l.coulomb_smoothing_velocity * sech2)
-                    / l.mass;
+                // Stribeck: the sliding direction is patched in by the engine's Phase.
+                j[1][1] = -self.friction_slope(s.v, s.v.signum()) / l.mass;
+                let k = crate::load::stiffness(l);
+                if k != 0.0 {
+                    // F_load = F + k·(x − x0) + M·g·sin θ
+                    j[1][0] = -k / l.mass;
+                }
                 j[1][2] = area / l.mass;
                 j[1][3] = -area / l.mass;
                 j[2][0] = -f.p1 * area / v1;
@@ -363,7 +448,7 @@ impl Actuator {
                 j[3][1] = s.p2 * area / v2;
                 s.v
             }
-            Mode::AtLeftStop | Mode::AtRightStop => 0.0,
+            Mode::AtLeftStop | Mode::AtRightStop | Mode::Stuck => 0.0,
         };
         j[2][2] = (self.rt * dm1.0 - area * v) / v1;
         j[2][3] = self.rt * dm1.1 / v1;
@@ -373,14 +458,18 @@ impl Actuator {
     }
 
     /// Mode at t = 0 (MODEL.md §6): x ≤ 0, v ≤ 0 and F_net ≤ F_C → at the left stop;
-    /// x ≥ L, v ≥ 0 and F_net ≥ −F_C → at the right stop; otherwise free.
+    /// x ≥ L, v ≥ 0 and F_net ≥ −F_C → at the right stop; otherwise free. With the Stribeck
+    /// law (model-reference.md §15.3) F_S replaces F_C ([`Actuator::breakaway_force`]), and a piston in
+    /// mid-stroke with v = 0 and |F_net| ≤ F_S is stuck.
     pub fn initial_mode(&self, s: &State) -> Mode {
         let f = self.net_force(s);
-        let fc = self.params.load.coulomb_friction;
+        let fc = self.breakaway_force();
         if s.x <= 0.0 && s.v <= 0.0 && f <= fc {
             Mode::AtLeftStop
         } else if s.x >= self.params.cylinder.stroke && s.v >= 0.0 && f >= -fc {
             Mode::AtRightStop
+        } else if self.sticks() && s.v == 0.0 && f.abs() <= fc {
+            Mode::Stuck
         } else {
             Mode::Free
         }
@@ -398,35 +487,55 @@ impl Actuator {
             Mode::AtRightStop => State { x: stroke, v: 0.0, ..*s },
             Mode::Free if into_stop => State { x: s.x.clamp(0.0, stroke), v: 0.0, ..*s },
             Mode::Free => *s,
+            Mode::Stuck => State { v: 0.0, ..*s },
         };
         (s, mode)
     }
 
     /// Whether a piston resting in `mode` is released by the net force of state `s`:
-    /// at the left stop when F_net > F_C, at the right stop when F_net < −F_C.
+    /// at the left stop when F_net > F_C, at the right stop when F_net < −F_C, stuck when
+    /// |F_net| > F_S (F_S replaces F_C at the stops with the Stribeck law).
     pub fn releases(&self, s: &State, mode: Mode) -> bool {
         self.release_margin(s, mode) > 0.0
     }
 
     /// Root function of the release event: F_net − F_C at the left stop, −F_C − F_net at the
-    /// right stop (positive means released); −∞ when free.
+    /// right stop, |F_net| − F_S when stuck (positive means released); −∞ when free. F_C is
+    /// [`Actuator::breakaway_force`] (F_S with the Stribeck law).
     #[inline]
     pub fn release_margin(&self, s: &State, mode: Mode) -> f64 {
         let f = self.net_force(s);
-        let fc = self.params.load.coulomb_friction;
+        let fc = self.breakaway_force();
         match mode {
             Mode::AtLeftStop => f - fc,
             Mode::AtRightStop => -fc - f,
+            Mode::Stuck => f.abs() - fc,
             Mode::Free => f64::NEG_INFINITY,
         }
     }
 
-    /// Typical magnitudes of the states (stroke, 1 m/s, supply pressure, gas temperature),
-    /// used to scale the absolute tolerance; the first `N` of (x, v, p1, p2, T1, T2).
+    /// Typical magnitudes of the states (stroke, 1 m/s, supply pressure, gas temperature,
+    /// full spool stroke 1 and ω_n·1 for the spool rate), used to scale the absolute
+    /// tolerance; in the order of [`Actuator::layout`] (`N` = its length).
     pub fn state_scales<const N: usize>(&self) -> [f64; N] {
         let ps = self.params.sources.supply_pressure.max(self.params.sources.exhaust_pressure);
         let t = self.params.gas.temperature;
-        let all = [self.params.cylinder.stroke, 1.0, ps, ps, t, t];
-        std::array::from_fn(|i| all[i])
+        let stroke = self.params.cylinder.stroke;
+        let scales = State {
+            x: stroke,
+            v: 1.0,
+            p1: ps,
+            p2: ps,
+            t1: t,
+            t2: t,
+            spool: 1.0,
+            spool_rate: self.spool.omega,
+        };
+        if N == self.layout().len() {
+            self.layout().vector(&scales)
+        } else {
+            let all = [stroke, 1.0, ps, ps, t, t];
+            std::array::from_fn(|i| all[i])
+        }
     }
 }

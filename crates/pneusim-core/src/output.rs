@@ -53,7 +53,7 @@ impl OutputGrid {
 }
 
 /// A run of output instants t_k = k·Δ, k ∈ `instants`, inside one solver step, with that
-/// step's dense output (first `n` states of (x, v, p1, p2, T1, T2)).
+/// step's dense output (the `n` states of its [`Layout`]).
 #[derive(Debug, Clone)]
 pub struct Segment {
     /// Indices k of the instants.
@@ -64,6 +64,8 @@ pub struct Segment {
     pub pinned: Option<f64>,
     /// Number of states.
     n: usize,
+    /// What the states are.
+    layout: Layout,
     t_prev: f64,
     h: f64,
     y0: [f64; Layout::MAX_LEN],
@@ -79,6 +81,7 @@ impl Segment {
         interval: f64,
         dense: &DenseStep<N>,
         pinned: Option<f64>,
+        layout: Layout,
     ) -> Segment {
         let pad = |a: &[f64; N]| std::array::from_fn(|i| if i < N { a[i] } else { 0.0 });
         Segment {
@@ -86,6 +89,7 @@ impl Segment {
             interval,
             pinned,
             n: N,
+            layout,
             t_prev: dense.t_prev,
             h: dense.h,
             y0: pad(&dense.y_prev),
@@ -115,7 +119,7 @@ impl Segment {
     pub fn state(&self, k: usize, temperature: f64) -> State {
         let theta = if self.h > 0.0 { (k as f64 * self.interval - self.t_prev) / self.h } else { 0.0 };
         let y: Vec<f64> = (0..self.n).map(|i| self.component(i, theta)).collect();
-        let mut s = State::from_slice(&y, temperature);
+        let mut s = self.layout.read(&y, temperature);
         if let Some(x) = self.pinned {
             (s.x, s.v) = (x, 0.0);
         }
@@ -138,7 +142,16 @@ impl Segment {
             match (i, self.pinned) {
                 (0, Some(x)) => column.extend(std::iter::repeat_n(x, n)),
                 (1, Some(_)) => column.extend(std::iter::repeat_n(0.0, n)),
-                _ => column.extend((0..n).map(|j| self.component(i, a + j as f64 * b))),
+                _ => {
+                    // The interpolant as a cubic in θ, evaluated by Horner's rule:
+                    // (1−θ)y0 + θ[y1 + (1−θ)(q1 + θq2)] = y0 + θ(y1 − y0 + q1) + θ²(q2 − q1) − θ³q2
+                    let (y0, y1, q1, q2) = (self.y0[i], self.y1[i], self.q1[i], self.q2[i]);
+                    let (c1, c2, c3) = (y1 - y0 + q1, q2 - q1, -q2);
+                    column.extend((0..n).map(|j| {
+                        let th = a + j as f64 * b;
+                        y0 + th * (c1 + th * (c2 + th * c3))
+                    }));
+                }
             }
         }
     }

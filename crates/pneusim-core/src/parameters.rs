@@ -4,7 +4,7 @@
 //! scenario reference, so they cannot drift apart.
 
 use crate::error::InvalidParameter;
-use crate::params::{FlowModel, Method, Scenario, ThermodynamicModel};
+use crate::params::{FlowModel, FrictionModel, Method, Scenario, ThermodynamicModel, ValveDynamics};
 
 /// The physical quantity of a parameter, which fixes its SI unit and the unit strings a
 /// scenario file may use for it.
@@ -29,12 +29,22 @@ pub enum Quantity {
     Viscosity,
     /// ISO 6358 sonic conductance.
     SonicConductance,
+    /// Spring stiffness.
+    Stiffness,
+    /// Plane angle.
+    Angle,
+    /// Volume flow at ISO 8778 reference conditions (ANR).
+    VolumeFlow,
+    /// Frequency.
+    Frequency,
+    /// Electric voltage (valve command signal).
+    Voltage,
     Dimensionless,
 }
 
 impl Quantity {
     /// Every quantity.
-    pub const ALL: [Quantity; 15] = [
+    pub const ALL: [Quantity; 20] = [
         Quantity::Pressure,
         Quantity::Length,
         Quantity::Area,
@@ -49,6 +59,11 @@ impl Quantity {
         Quantity::HeatTransferCoefficient,
         Quantity::Viscosity,
         Quantity::SonicConductance,
+        Quantity::Stiffness,
+        Quantity::Angle,
+        Quantity::VolumeFlow,
+        Quantity::Frequency,
+        Quantity::Voltage,
         Quantity::Dimensionless,
     ];
 
@@ -69,6 +84,11 @@ impl Quantity {
             Quantity::HeatTransferCoefficient => "W/(m²·K)",
             Quantity::Viscosity => "Pa·s",
             Quantity::SonicConductance => "m³/(s·Pa)",
+            Quantity::Stiffness => "N/m",
+            Quantity::Angle => "rad",
+            Quantity::VolumeFlow => "m³/s",
+            Quantity::Frequency => "Hz",
+            Quantity::Voltage => "V",
             Quantity::Dimensionless => "–",
         }
     }
@@ -234,6 +254,20 @@ pub static PARAMETERS: &[ParamSpec] = &[
         "ISO 6358 critical pressure ratio b (flow_model = \"iso6358\")", params.valve.critical_pressure_ratio),
     param!("valve"."subsonic_index", Dimensionless, 0.5, Range::open_closed(0.0, 2.0),
         "ISO 6358 subsonic index m (flow_model = \"iso6358\")", params.valve.subsonic_index),
+    param!("valve"."nominal_flow", VolumeFlow, 0.0, Range::NON_NEGATIVE,
+        "ISO 6358 standard nominal flow Q_N (ANR, 6 bar(g) supply, 1 bar drop); sets sonic_conductance from b and m (0 = not given)",
+        params.valve.nominal_flow),
+    param!("valve"."natural_frequency", Frequency, 100.0, Range::POSITIVE,
+        "Spool natural frequency f_n = ω_n/2π (dynamics = \"second_order\"; assumption ≈ MPYE cut-off frequency)",
+        params.valve.natural_frequency),
+    param!("valve"."damping_ratio", Dimensionless, 0.7, Range::POSITIVE,
+        "Spool damping ratio ζ (dynamics = \"second_order\"; assumption)", params.valve.damping_ratio),
+    param!("valve"."overlap", Dimensionless, 0.0, Range::open(-1.0, 1.0),
+        "Spool overlap o as a fraction of the half stroke: > 0 dead band −o ≤ s ≤ o, < 0 underlap",
+        params.valve.overlap),
+    param!("valve"."centre_leakage_area", Area, 0.0, Range::NON_NEGATIVE,
+        "Leakage area a_L open on every path at any spool position (at most max_area)",
+        params.valve.centre_leakage_area),
     param!("cylinder"."bore", Length, 25e-3, Range::POSITIVE,
         "Piston diameter D", params.cylinder.bore),
     param!("cylinder"."stroke", Length, 0.3, Range::POSITIVE,
@@ -242,6 +276,12 @@ pub static PARAMETERS: &[ParamSpec] = &[
         "Dead volume V01 of chamber 1 (ports, fittings, tube)", params.cylinder.dead_volume_1),
     param!("cylinder"."dead_volume_2", Volume, 5e-6, Range::POSITIVE,
         "Dead volume V02 of chamber 2 (ports, fittings, tube)", params.cylinder.dead_volume_2),
+    param!("cylinder"."restitution", Dimensionless, 0.0, Range::closed(0.0, 1.0),
+        "Coefficient of restitution e of the end stops: v → −e·v at impact (0 = inelastic)",
+        params.cylinder.restitution),
+    param!("cylinder"."min_rebound_velocity", Velocity, 1e-3, Range::POSITIVE,
+        "Rebound speed v_min below which a bouncing piston comes to rest at the stop",
+        params.cylinder.min_rebound_velocity),
     param!("load"."mass", Mass, 2.0, Range::POSITIVE,
         "Moving mass M (piston + slide + payload)", params.load.mass),
     param!("load"."viscous_friction", Damping, 10.0, Range::NON_NEGATIVE,
@@ -253,6 +293,17 @@ pub static PARAMETERS: &[ParamSpec] = &[
         params.load.coulomb_smoothing_velocity),
     param!("load"."force", Force, 0.0, Range::ANY,
         "Constant external force F_load, positive when it opposes +x motion", params.load.force),
+    param!("load"."spring_stiffness", Stiffness, 0.0, Range::NON_NEGATIVE,
+        "Stiffness k of an external spring, adding k·(x − x0) to F_load", params.load.spring_stiffness),
+    param!("load"."spring_position", Length, 0.0, Range::ANY,
+        "Position x0 at which the external spring is relaxed", params.load.spring_position),
+    param!("load"."inclination", Angle, 0.0, Range::closed(-std::f64::consts::FRAC_PI_2, std::f64::consts::FRAC_PI_2),
+        "Inclination θ of the axis (+x uphill when > 0), adding M·g·sin θ to F_load", params.load.inclination),
+    param!("load"."static_friction", Force, 10.0, Range::NON_NEGATIVE,
+        "Static (break-away) friction F_S ≥ F_C (friction_model = \"stribeck\")", params.load.static_friction),
+    param!("load"."stribeck_velocity", Velocity, 1e-2, Range::POSITIVE,
+        "Stribeck velocity v_st of the decay from F_S to F_C (friction_model = \"stribeck\")",
+        params.load.stribeck_velocity),
     param!("leakage"."gap", Length, 10e-6, Range::NON_NEGATIVE,
         "Radial gap h of the piston leakage path (0 = no leakage)", params.leakage.gap),
     param!("leakage"."seal_length", Length, 5e-3, Range::POSITIVE,
@@ -335,6 +386,22 @@ pub static CHOICES: &[ChoiceSpec] = &[
         set: |s, i| s.params.thermodynamics.model = ThermodynamicModel::from_index(i),
     },
     ChoiceSpec {
+        section: "load",
+        key: "friction_model",
+        names: FrictionModel::NAMES,
+        description: "Friction law: smooth (c_v·v + F_C·tanh(v/v_s)) or stribeck (with a true stuck mode)",
+        get: |s| s.params.load.friction_model.index(),
+        set: |s, i| s.params.load.friction_model = FrictionModel::from_index(i),
+    },
+    ChoiceSpec {
+        section: "valve",
+        key: "dynamics",
+        names: ValveDynamics::NAMES,
+        description: "Valve dynamics: ideal (openings follow the command at once) or second_order spool",
+        get: |s| s.params.valve.dynamics.index(),
+        set: |s, i| s.params.valve.dynamics = ValveDynamics::from_index(i),
+    },
+    ChoiceSpec {
         section: "valve",
         key: "flow_model",
         names: FlowModel::NAMES,
@@ -363,8 +430,8 @@ pub const MAX_SAMPLES: f64 = 5e7;
 
 impl Scenario {
     /// Checks every parameter against its range and the rules that tie parameters together:
-    /// x(0) in [0, L]; output_interval ≤ duration; r_lam > b; spool commands in [−1, 1];
-    /// finite trigger values. Returns every violation found, not just the first.
+    /// x(0) in [0, L]; output_interval ≤ duration; r_lam > b; F_S ≥ F_C (Stribeck friction);
+    /// spool commands in [−1, 1]; finite trigger values. Returns every violation found, not just the first.
     pub fn validate(&self) -> Result<(), Vec<InvalidParameter>> {
         let mut errors = Vec::new();
         for p in PARAMETERS {
@@ -426,6 +493,18 @@ impl Scenario {
                 ),
             });
         }
+        let load = &self.params.load;
+        if load.friction_model == FrictionModel::Stribeck && load.static_friction < load.coulomb_friction {
+            errors.push(InvalidParameter {
+                key: "load.static_friction".into(),
+                value: load.static_friction.to_string(),
+                allowed: format!(
+                    "at least load.coulomb_friction = {} N (friction_model = \"stribeck\")",
+                    short_number(load.coulomb_friction)
+                ),
+            });
+        }
+        errors.extend(crate::spool::validate(self));
         for (i, c) in self.commands.iter().enumerate() {
             let n = i + 1;
             let (tkey, tv) = match c.trigger {

@@ -28,7 +28,8 @@ pub struct Sources {
     pub exhaust_pressure: f64,
 }
 
-/// Ideal proportional 5/3 valve (MODEL.md §3, §14).
+/// Proportional 5/3 valve (MODEL.md §3, §14; spool dynamics and opening characteristic
+/// §16, [`crate::spool`]). At the defaults it is the paper's ideal valve.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ValveParams {
     /// Flow law of the four paths.
@@ -45,6 +46,37 @@ pub struct ValveParams {
     pub critical_pressure_ratio: f64,
     /// ISO 6358 subsonic index, m [–].
     pub subsonic_index: f64,
+    /// ISO 6358 standard nominal flow, Q_N [m³/s ANR] at 6 bar gauge supply and 1 bar drop;
+    /// 0 = not given. Informative: the flow law uses `sonic_conductance`, which
+    /// [`ValveParams::set_nominal_flow`] (and the scenario reader) sets from it, and
+    /// validation rejects a pair that disagrees.
+    pub nominal_flow: f64,
+    /// Spool dynamics: ideal (openings follow the command at once) or second order.
+    pub dynamics: ValveDynamics,
+    /// Undamped natural frequency of the spool, f_n [Hz] (ω_n = 2π·f_n; second order only).
+    pub natural_frequency: f64,
+    /// Damping ratio of the spool, ζ [–] (second order only).
+    pub damping_ratio: f64,
+    /// Overlap of the spool lands, o [–] as a fraction of the half stroke: > 0 overlap (dead
+    /// band |s| ≤ o), < 0 underlap (every path partly open at the centre).
+    pub overlap: f64,
+    /// Leakage area open on every path whatever the spool position, a_L [m²] (the flow
+    /// law sees the fraction a_L/a_max, also with ISO 6358).
+    pub centre_leakage_area: f64,
+}
+
+impl ValveParams {
+    /// Sets `nominal_flow` = Q_N [m³/s ANR] and `sonic_conductance` from it with this valve's
+    /// critical pressure ratio b and subsonic index m
+    /// ([`crate::iso6358::sonic_conductance_from_nominal_flow`]).
+    pub fn set_nominal_flow(&mut self, nominal_flow: f64) {
+        self.nominal_flow = nominal_flow;
+        self.sonic_conductance = crate::iso6358::sonic_conductance_from_nominal_flow(
+            nominal_flow,
+            self.critical_pressure_ratio,
+            self.subsonic_index,
+        );
+    }
 }
 
 /// Symmetric rodless double-acting cylinder.
@@ -58,6 +90,12 @@ pub struct Cylinder {
     pub dead_volume_1: f64,
     /// Dead volume of chamber 2, V02 [m³].
     pub dead_volume_2: f64,
+    /// Coefficient of restitution of the end stops, e [–] in [0, 1]: at impact v → −e·v
+    /// (model-reference.md §15.1); 0 is the paper's inelastic stop.
+    pub restitution: f64,
+    /// Smallest rebound speed, v_min [m/s]: an impact whose rebound e·|v| is below it ends
+    /// the bouncing and the piston rests at the stop (model-reference.md §15.1).
+    pub min_rebound_velocity: f64,
 }
 
 impl Cylinder {
@@ -78,8 +116,21 @@ pub struct Load {
     pub coulomb_friction: f64,
     /// Velocity scale of the tanh-smoothed Coulomb friction, v_s [m/s].
     pub coulomb_smoothing_velocity: f64,
-    /// Constant external force, F_load [N], positive when it opposes +x motion.
+    /// Constant external force, F [N], positive when it opposes +x motion.
     pub force: f64,
+    /// Stiffness of an external spring, k [N/m]; it adds k·(x − x0) to F_load (model-reference.md §15.2).
+    pub spring_stiffness: f64,
+    /// Position at which the external spring is relaxed, x0 [m].
+    pub spring_position: f64,
+    /// Inclination of the axis, θ [rad], positive when +x points uphill; gravity adds
+    /// M·g·sin θ to F_load (model-reference.md §15.2).
+    pub inclination: f64,
+    /// Friction law (MODEL.md §6, §15.3).
+    pub friction_model: FrictionModel,
+    /// Static (break-away) friction force, F_S [N], ≥ F_C (friction_model = stribeck).
+    pub static_friction: f64,
+    /// Stribeck velocity, v_st [m/s] (friction_model = stribeck).
+    pub stribeck_velocity: f64,
 }
 
 /// Laminar leakage across the piston (MODEL.md §5).
@@ -176,12 +227,32 @@ choice_enum! {
 }
 
 choice_enum! {
+    /// Friction law of the piston (MODEL.md §6, §15.3; [`crate::friction`]).
+    FrictionModel {
+        /// c_v·v + F_C·tanh(v/v_s): the paper's model, no true sticking in mid-stroke.
+        Smooth = "smooth",
+        /// Stribeck curve while sliding, a true stuck mode (x fixed) while |F_net| ≤ F_S.
+        Stribeck = "stribeck",
+    }
+}
+
+choice_enum! {
     /// Flow law of the valve paths (MODEL.md §2, §14).
     FlowModel {
         /// Orifice law with discharge coefficient and geometric area (the paper's eq. 2–3).
         Orifice = "orifice",
         /// ISO 6358 sonic conductance C, critical pressure ratio b and subsonic index m.
         Iso6358 = "iso6358",
+    }
+}
+
+choice_enum! {
+    /// How the valve openings follow the command (MODEL.md §3, §16; [`crate::spool`]).
+    ValveDynamics {
+        /// Openings follow the command instantly (the paper's ideal valve).
+        Ideal = "ideal",
+        /// Spool position s as a state: s̈ = ω_n²·(u − s) − 2ζ·ω_n·ṡ, end stops at |s| = 1.
+        SecondOrder = "second_order",
     }
 }
 
@@ -266,14 +337,33 @@ impl Default for Scenario {
                     sonic_conductance: 0.0,
                     critical_pressure_ratio: 0.0,
                     subsonic_index: 0.0,
+                    nominal_flow: 0.0,
+                    dynamics: ValveDynamics::default(),
+                    natural_frequency: 0.0,
+                    damping_ratio: 0.0,
+                    overlap: 0.0,
+                    centre_leakage_area: 0.0,
                 },
-                cylinder: Cylinder { bore: 0.0, stroke: 0.0, dead_volume_1: 0.0, dead_volume_2: 0.0 },
+                cylinder: Cylinder {
+                    bore: 0.0,
+                    stroke: 0.0,
+                    dead_volume_1: 0.0,
+                    dead_volume_2: 0.0,
+                    restitution: 0.0,
+                    min_rebound_velocity: 0.0,
+                },
                 load: Load {
                     mass: 0.0,
                     viscous_friction: 0.0,
                     coulomb_friction: 0.0,
                     coulomb_smoothing_velocity: 0.0,
                     force: 0.0,
+                    spring_stiffness: 0.0,
+                    spring_position: 0.0,
+                    inclination: 0.0,
+                    friction_model: FrictionModel::default(),
+                    static_friction: 0.0,
+                    stribeck_velocity: 0.0,
                 },
                 leakage: Leakage { gap: 0.0, seal_length: 0.0 },
                 thermodynamics: Thermodynamics {

@@ -13,7 +13,16 @@
 //! | at left stop    | release          | F_net − F_C (> 0) | free                                  |
 //! | at right stop   | release          | −F_C − F_net (> 0)| free                                  |
 //!
+//! | stuck           | break-away       | \|F_net\| − F_S (> 0)| free, sliding the way F_net pushes    |
+//! | free (Stribeck) | stick            | −d·v (v reaches 0)| v = 0 → stuck if \|F_net\| ≤ F_S, else free, d = sign F_net |
+//!
 //! Entering a stop while F_net already points away by more than F_C leaves the piston free.
+//! With a restitution e > 0 (model-reference.md §15.1) an impact resets v → −e·v and the piston stays
+//! free, unless the rebound speed e·|v| is below `cylinder.min_rebound_velocity`: then it rests
+//! at the stop as above. This ends the geometric series of ever smaller bounces (which would
+//! otherwise take infinitely many events in finite time) after ⌈ln(v_min/|v0|)/ln e⌉ impacts.
+//! With the Stribeck law (model-reference.md §15.3) F_S replaces F_C in the release rules, and a free
+//! phase has a sliding direction d = ±1 that fixes the sign of its Coulomb friction.
 
 use pneusim_ode::Options;
 
@@ -66,6 +75,12 @@ pub struct Simulation {
     openings: Openings,
     mode: Mode,
     mode_changes: usize,
+    /// Sliding direction d = ±1 of the current free phase (Stribeck friction, model-reference.md §15.3).
+    direction: f64,
+    /// Position x at which the piston is held in [`Mode::Stuck`] [m].
+    stuck_position: f64,
+    /// Spool command u the spool follows (second-order valve dynamics, [`crate::spool`]).
+    spool_command: f64,
 }
 
 impl Simulation {
@@ -78,17 +93,30 @@ impl Simulation {
     ) -> Result<Self, Error> {
         let actuator = Actuator::new(params);
         let layout = actuator.layout();
-        let (t1, t2) = match layout {
-            crate::model::Layout::WithTemperatures => (initial.t1, initial.t2),
-            crate::model::Layout::Mechanical => (params.gas.temperature, params.gas.temperature),
+        let (t1, t2) = if layout.has_temperatures() {
+            (initial.t1, initial.t2)
+        } else {
+            (params.gas.temperature, params.gas.temperature)
         };
+        // With second-order valve dynamics the spool starts at rest at the centre.
+        let (p1, p2) = (initial.p1, initial.p2);
         let state =
-            State { x: initial.position, v: initial.velocity, p1: initial.p1, p2: initial.p2, t1, t2 };
+            State { x: initial.position, v: initial.velocity, p1, p2, t1, t2, spool: 0.0, spool_rate: 0.0 };
         let opts = Options { h_max: settings.duration.max(1e-6), ..Options::default() };
         check_state(&state, 0.0)?;
         let (state, mode) = actuator.initial_state(&state);
         let engine = new_engine(layout, &state, &actuator, settings.rtol, settings.atol, opts);
-        Ok(Simulation { actuator, engine, openings: Openings::CLOSED, mode, mode_changes: 0 })
+        let (direction, stuck_position) = (actuator.slide_direction(&state), state.x);
+        Ok(Simulation {
+            actuator,
+            engine,
+            openings: Openings::CLOSED,
+            mode,
+            mode_changes: 0,
+            direction,
+            stuck_position,
+            spool_command: 0.0,
+        })
     }
 
     /// Current time [s].
@@ -106,8 +134,12 @@ impl Simulation {
         self.mode
     }
 
-    /// Current valve openings.
+    /// Current valve openings (with second-order valve dynamics, those of the current spool
+    /// position).
     pub fn openings(&self) -> Openings {
+        if self.actuator.spool.dynamic {
+            return self.actuator.spool.openings(self.state().spool);
+        }
         self.openings
     }
 
@@ -122,6 +154,7 @@ impl Simulation {
         check_state(&state, self.time())?;
         let (state, mode) = self.actuator.initial_state(&state);
         self.mode = mode;
+        (self.direction, self.stuck_position) = (self.actuator.slide_direction(&state), state.x);
         let t = self.time();
         self.engine.restart(t, &state);
         Ok(())
@@ -138,7 +171,23 @@ impl Simulation {
                 allowed: ValveCommand::SPOOL_ALLOWED.into(),
             }]));
         }
-        let next = self.openings.after(command);
+        if self.actuator.spool.dynamic {
+            // The spool follows u through its dynamics (crate::spool); port commands cannot.
+            let ValveCommand::Spool(u) = *command else {
+                return Err(Error::InvalidParameters(vec![crate::error::InvalidParameter {
+                    key: "port_1, port_2".into(),
+                    value: format!("{command:?}"),
+                    allowed: crate::spool::PORTS_NEED_IDEAL.into(),
+                }]));
+            };
+            if u != self.spool_command {
+                self.spool_command = u;
+                let (t, y) = (self.time(), self.state());
+                self.engine.restart(t, &y);
+            }
+            return Ok(());
+        }
+        let next = self.actuator.spool.openings_after(self.openings, command);
         if next != self.openings {
             self.openings = next;
             let (t, y) = (self.time(), self.state());
@@ -190,12 +239,19 @@ impl Simulation {
         let stroke = self.actuator.params.cylinder.stroke;
         let temperature = self.actuator.params.gas.temperature;
         while self.time() < t_end {
-            let phase = Phase { actuator: &self.actuator, openings: self.openings, mode: self.mode };
+            let phase = Phase {
+                actuator: &self.actuator,
+                openings: self.openings,
+                mode: self.mode,
+                direction: self.direction,
+                spool_command: self.spool_command,
+            };
             let outcome = self.engine.step(&phase, t_end, watches)?;
             let pinned = match self.mode {
                 Mode::Free => None,
                 Mode::AtLeftStop => Some(0.0),
                 Mode::AtRightStop => Some(stroke),
+                Mode::Stuck => Some(self.stuck_position),
             };
             let Some((te, event)) = outcome.event else {
                 let instants = grid.take_until(outcome.t1);
@@ -218,13 +274,46 @@ impl Simulation {
                     let mode = if event == Event::LeftStop { Mode::AtLeftStop } else { Mode::AtRightStop };
                     let pinned = pin_to_stop(ye, mode, stroke);
                     self.mode_changes += 1;
-                    self.mode = if self.actuator.releases(&pinned, mode) { Mode::Free } else { mode };
-                    self.engine.restart(te, &pinned);
+                    let cyl = &self.actuator.params.cylinder;
+                    let rebound = -cyl.restitution * ye.v;
+                    if cyl.restitution > 0.0 && rebound.abs() >= cyl.min_rebound_velocity {
+                        // Elastic impact (model-reference.md §15.1): v → −e·v, free again at once.
+                        self.mode = Mode::Free;
+                        self.direction = rebound.signum();
+                        self.engine.restart(te, &State { v: rebound, ..pinned });
+                    } else {
+                        self.mode = if self.actuator.releases(&pinned, mode) { Mode::Free } else { mode };
+                        self.direction = if mode == Mode::AtLeftStop { 1.0 } else { -1.0 };
+                        self.engine.restart(te, &pinned);
+                    }
                 }
                 Event::Release => {
                     self.mode_changes += 1;
+                    let released = match self.mode {
+                        Mode::Stuck => State { x: self.stuck_position, v: 0.0, ..ye },
+                        _ => ye,
+                    };
+                    self.direction = self.actuator.slide_direction(&State { v: 0.0, ..released });
                     self.mode = Mode::Free;
-                    self.engine.restart(te, &ye);
+                    self.engine.restart(te, &released);
+                }
+                Event::SpoolStop => {
+                    // The spool hits an end of its stroke: s = ±1, ṡ = 0 (crate::spool).
+                    let spool = ye.spool.clamp(-1.0, 1.0).signum();
+                    self.engine.restart(te, &State { spool, spool_rate: 0.0, ..ye });
+                }
+                Event::Stick => {
+                    // v = 0 while sliding (model-reference.md §15.3): stuck if |F_net| ≤ F_S, else the
+                    // piston reverses and slides the way F_net pushes it.
+                    self.mode_changes += 1;
+                    let at_rest = State { v: 0.0, ..ye };
+                    if self.actuator.releases(&at_rest, Mode::Stuck) {
+                        self.direction = self.actuator.slide_direction(&at_rest);
+                    } else {
+                        self.mode = Mode::Stuck;
+                        self.stuck_position = at_rest.x;
+                    }
+                    self.engine.restart(te, &at_rest);
                 }
             }
         }
@@ -232,11 +321,13 @@ impl Simulation {
     }
 }
 
-/// The state with x and v set to the stop's values when `mode` rests at a stop.
+/// The state with x and v set to the stop's values when `mode` rests at a stop (v = 0 when
+/// stuck).
 fn pin_to_stop(s: State, mode: Mode, stroke: f64) -> State {
     match mode {
         Mode::Free => s,
         Mode::AtLeftStop => State { x: 0.0, v: 0.0, ..s },
         Mode::AtRightStop => State { x: stroke, v: 0.0, ..s },
+        Mode::Stuck => State { v: 0.0, ..s },
     }
 }

@@ -88,6 +88,10 @@ mod tab {
 }
 use tab::*;
 
+/// `(1e-2)^{1/4}`: the floor `err_acc ≥ 1e-2` of the Gustafsson controller (as `rodas.f`),
+/// stored as a fourth root.
+const ERR_ACC_MIN_Q: f64 = 0.31622776601683794;
+
 /// Absolute cap on the step size (keeps `t + h` finite when `h_max = ∞`).
 const H_ABS_MAX: f64 = 1e300;
 
@@ -209,9 +213,9 @@ pub struct Rodas4<const N: usize> {
     config_error: Option<&'static str>,
     h_next: Option<f64>,
     h_last: f64,
-    // Gustafsson controller memory.
+    // Gustafsson controller memory: last accepted step and max(its error, 1e-2)^{1/4}.
     h_acc: f64,
-    err_acc: f64,
+    err_acc_q: f64,
     accepted_since_restart: usize,
     last_rejected: bool,
     stats: Stats,
@@ -268,7 +272,7 @@ impl<const N: usize> Rodas4<N> {
             h_next: opts.h_init.map(|h| h.min(opts.h_max)),
             h_last: 0.0,
             h_acc: 0.0,
-            err_acc: 1e-2,
+            err_acc_q: ERR_ACC_MIN_Q,
             accepted_since_restart: 0,
             last_rejected: false,
             stats: Stats::default(),
@@ -385,7 +389,7 @@ impl<const N: usize> Rodas4<N> {
         self.h_last = 0.0;
         self.h_next = h.filter(|h| *h > 0.0 && h.is_finite()).map(|h| h.min(self.opts.h_max));
         self.h_acc = 0.0;
-        self.err_acc = 1e-2;
+        self.err_acc_q = ERR_ACC_MIN_Q;
         self.accepted_since_restart = 0;
         self.last_rejected = false;
         if !t.is_finite() {
@@ -439,7 +443,7 @@ impl<const N: usize> Rodas4<N> {
     }
 
     /// One Rosenbrock attempt of size `h` from `(t, y)`.
-    #[inline(always)]
+    #[inline(never)]
     fn attempt<S: OdeSystem<N>>(
         &mut self,
         sys: &S,
@@ -676,24 +680,33 @@ impl<const N: usize> Rodas4<N> {
         }
     }
 
+    /// `fac = h / h_new` of the basic controller, from `err^{1/4}`.
+    #[inline]
+    fn controller_fac_q(&self, err_q: f64) -> f64 {
+        (err_q / self.opts.safety).clamp(1.0 / self.opts.fac_max, 1.0 / self.opts.fac_min)
+    }
+
     /// `fac = h / h_new` of the basic controller.
     #[inline]
     fn controller_fac(&self, err: f64) -> f64 {
-        (err.sqrt().sqrt() / self.opts.safety).clamp(1.0 / self.opts.fac_max, 1.0 / self.opts.fac_min)
+        self.controller_fac_q(err.sqrt().sqrt())
     }
 
     /// New step size after an accepted step of size `h` with error `err`.
     #[inline]
     fn propose_after_accept(&mut self, h: f64, err: f64) -> f64 {
-        let mut fac = self.controller_fac(err);
+        // err^{1/4} once; (err²/err_acc)^{1/4} = err^{1/2} / err_acc^{1/4}, with err_acc^{1/4}
+        // kept from the previous step: two square roots per step instead of four.
+        let err_q = err.sqrt().sqrt();
+        let mut fac = self.controller_fac_q(err_q);
         if self.opts.gustafsson {
             if self.accepted_since_restart > 1 {
-                let fac_gus = (self.h_acc / h) * (err * err / self.err_acc).sqrt().sqrt() / self.opts.safety;
+                let fac_gus = (self.h_acc / h) * (err_q * err_q / self.err_acc_q) / self.opts.safety;
                 let fac_gus = fac_gus.clamp(1.0 / self.opts.fac_max, 1.0 / self.opts.fac_min);
                 fac = fac.max(fac_gus);
             }
             self.h_acc = h;
-            self.err_acc = err.max(1e-2);
+            self.err_acc_q = if err >= 1e-2 { err_q } else { ERR_ACC_MIN_Q };
         }
         let mut h_new = h / fac;
         if self.last_rejected {
@@ -779,4 +792,45 @@ fn continuous_extension<const N: usize>(
         out[i] = th1 * y0[i] + theta * (y1[i] + th1 * (q1[i] + theta * q2[i]));
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The step-size proposal is rodas.f's: plain `err^{-1/4}` controller combined with
+    /// Gustafsson's predictive one, `fac_gus = (h_acc/h)·(err²/max(err_acc, 1e-2))^{1/4}/safety`,
+    /// both clamped to `[1/fac_max, 1/fac_min]`, no growth right after a rejection.
+    #[test]
+    fn controller_matches_rodas_formula() {
+        let o = Options::default();
+        let reference = |h: f64, err: f64, h_acc: f64, err_acc: f64| {
+            let clamp = |f: f64| f.clamp(1.0 / o.fac_max, 1.0 / o.fac_min);
+            let fac = clamp(err.powf(0.25) / o.safety);
+            let gus = clamp((h_acc / h) * (err * err / err_acc.max(1e-2)).powf(0.25) / o.safety);
+            h / fac.max(gus)
+        };
+        let mut s = Rodas4::new(0.0, [1.0], Tolerances::uniform(1e-6, 1e-6), o);
+        s.accepted_since_restart = 1;
+        // First accepted step: plain controller only.
+        let h1 = s.propose_after_accept(1e-3, 0.3);
+        assert!((h1 - 1e-3 / (0.3f64.powf(0.25) / 0.9)).abs() < 1e-15);
+        // Then the predictive controller, for errors above and below the 1e-2 floor.
+        let mut h_acc = 1e-3;
+        let mut err_acc = 0.3;
+        for (h, err) in [(2e-3, 0.8), (1e-3, 1e-5), (4e-3, 0.5), (3e-3, 0.99), (1e-4, 0.0)] {
+            s.accepted_since_restart = 2;
+            let got = s.propose_after_accept(h, err);
+            let want = reference(h, err, h_acc, err_acc);
+            println!("h {h:e} err {err:e}: proposed {got:e}, formula {want:e}");
+            assert!((got - want).abs() <= 1e-14 * want, "{got:e} vs {want:e}");
+            (h_acc, err_acc) = (h, err);
+        }
+        // Growth is capped at fac_max, and right after a rejection at 1.
+        s.accepted_since_restart = 1;
+        assert_eq!(s.propose_after_accept(1e-3, 0.0), 1e-3 * o.fac_max);
+        s.last_rejected = true;
+        assert_eq!(s.propose_after_accept(1e-3, 0.0), 1e-3);
+        assert!(!s.last_rejected);
+    }
 }

@@ -166,10 +166,19 @@ pub enum Problem {
         triggers: Vec<&'static str>,
     },
     /// A command without `u`, `port_1` or `port_2`.
-    #[error("{key}: no action; give either `u` or one or both of `port_1`, `port_2`")]
+    #[error("{key}: no action; give either `u` (or `voltage`) or one or both of `port_1`, `port_2`")]
     MissingAction {
         /// The command, e.g. `command[2]`.
         key: String,
+    },
+    /// Two keys of which at most one may be given (`valve.nominal_flow` and
+    /// `valve.sonic_conductance`; a command's `u` and `voltage`).
+    #[error("{key} and {other} are both given; give only one of them")]
+    BothGiven {
+        /// Dotted key reported (the one at the line).
+        key: String,
+        /// The other dotted key.
+        other: String,
     },
     /// A command with both a spool command `u` and port connections.
     #[error("{key}: both `u` and {ports}; give either `u` or port connections, not both")]
@@ -205,7 +214,8 @@ impl Problem {
             | Problem::MissingTrigger { key }
             | Problem::MultipleTriggers { key, .. }
             | Problem::MissingAction { key }
-            | Problem::ConflictingAction { key, .. } => Some(key),
+            | Problem::ConflictingAction { key, .. }
+            | Problem::BothGiven { key, .. } => Some(key),
         }
     }
 }

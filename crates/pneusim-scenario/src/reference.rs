@@ -62,12 +62,13 @@ Every key is optional; a file states only what differs from the defaults.\n\n";
         );
     }
     out += "\nEach `[[command]]` entry holds exactly one trigger (`t`, `when_position_above`, \
-`when_position_below`) and either `u` or one or both of `port_1`, `port_2`. Commands fire once, \
+`when_position_below`) and either `u` (or `voltage`) or one or both of `port_1`, `port_2` \
+(port connections need `valve.dynamics = \"ideal\"`). Commands fire once, \
 in file order when simultaneous; before the first one the valve is closed.\n\n";
     out += "| key | unit | allowed | unit strings | description |\n";
     out += "|---|---|---|---|---|\n";
     let ports = quoted(PortConnection::ALL.iter().map(|(_, n)| *n));
-    let rows: [(&str, Quantity, String, &str); 6] = [
+    let rows: [(&str, Quantity, String, &str); 7] = [
         ("t", Quantity::Time, "a finite time ≥ 0 s".into(), "Trigger: fire at time t"),
         (
             "when_position_above",
@@ -86,6 +87,12 @@ in file order when simultaneous; before the first one the valve is closed.\n\n";
             Quantity::Dimensionless,
             "a number in [-1, 1]".into(),
             "Spool command: 0 closed centre, +1 chamber 1 to supply and 2 to exhaust, −1 the reverse",
+        ),
+        (
+            "voltage",
+            Quantity::Voltage,
+            "a voltage in [0, 10] V".into(),
+            "Spool command as an MPYE command voltage, u = (V − 5 V)/5 V (instead of `u`)",
         ),
         (
             "port_1",

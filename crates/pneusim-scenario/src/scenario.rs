@@ -25,8 +25,8 @@ pub(crate) const TRIGGER_KEYS: [(&str, Quantity); 3] = [
     ("when_position_below", Quantity::Length),
 ];
 /// Keys of a command entry.
-pub(crate) const COMMAND_KEYS: [&str; 6] =
-    ["t", "when_position_above", "when_position_below", "u", "port_1", "port_2"];
+pub(crate) const COMMAND_KEYS: [&str; 7] =
+    ["t", "when_position_above", "when_position_below", "u", "voltage", "port_1", "port_2"];
 
 /// The sections of the parameter table, in table order.
 pub fn sections() -> Vec<&'static str> {
@@ -288,6 +288,8 @@ impl Reader<'_> {
         let mut triggers: Vec<&'static str> = Vec::new();
         let mut trigger = None;
         let mut spool: Option<Option<f64>> = None;
+        // Which of `u`, `voltage` gave `spool`.
+        let mut spool_key: Option<&str> = None;
         let mut ports: [Option<Option<PortConnection>>; 2] = [None, None];
         let before = self.diagnostics.len();
         let mut suggested: Vec<String> = Vec::new();
@@ -302,8 +304,16 @@ impl Reader<'_> {
                     "when_position_above" => Trigger::PositionAbove(x),
                     _ => Trigger::PositionBelow(x),
                 });
-            } else if name == "u" {
-                spool = Some(self.absolute(&path, value, Quantity::Dimensionless));
+            } else if name == "u" || name == "voltage" {
+                if let Some(other) = spool_key.replace(name) {
+                    let problem = Problem::BothGiven { key: format!("{key}.{other}"), other: path.clone() };
+                    self.report(value.span().start, problem);
+                }
+                spool = Some(if name == "u" {
+                    self.absolute(&path, value, Quantity::Dimensionless)
+                } else {
+                    self.voltage(&path, value)
+                });
             } else if let Some(p) = ["port_1", "port_2"].iter().position(|p| *p == name) {
                 ports[p] = Some(self.choice(&path, value, &PortConnection::ALL));
             } else {
@@ -336,7 +346,7 @@ impl Reader<'_> {
             .collect();
         let action = match (spool, port_keys.is_empty()) {
             (None, true) => {
-                if !misspelt(&["u", "port_1", "port_2"]) {
+                if !misspelt(&["u", "voltage", "port_1", "port_2"]) {
                     self.report(start, Problem::MissingAction { key: key.clone() });
                 }
                 None
@@ -356,6 +366,46 @@ impl Reader<'_> {
         if let (true, Some(trigger), Some(action)) = (self.diagnostics.len() == before, trigger, action) {
             self.scenario.commands.push(Command { trigger, action });
             self.command_index.push(n);
+        }
+    }
+
+    /// Reads a command voltage V ∈ [0, 10] V as the spool command u = (V − 5 V)/5 V
+    /// ([`pneusim_core::spool::spool_command_from_voltage`], MPYE convention).
+    fn voltage(&mut self, key: &str, v: &Spanned<DeValue<'_>>) -> Option<f64> {
+        let volts = self.absolute(key, v, Quantity::Voltage)?;
+        let (lo, hi) = pneusim_core::spool::VOLTAGE_RANGE;
+        if !(lo..=hi).contains(&volts) {
+            let raw = self.raw(v.span());
+            let allowed = format!("a voltage in [{lo}, {hi}] V (5 V = closed centre, u = (V − 5 V)/5 V)");
+            self.report(v.span().start, Problem::OutOfRange { key: key.to_string(), value: raw, allowed });
+            return None;
+        }
+        Some(pneusim_core::spool::spool_command_from_voltage(volts))
+    }
+
+    /// `valve.nominal_flow` given in the file sets `valve.sonic_conductance` from it with the
+    /// file's b and m (MODEL.md §14); both given is an error naming both.
+    fn nominal_flow(&mut self) {
+        let Some(seen) = self.seen.get("valve.nominal_flow") else { return };
+        let offset = seen.offset;
+        if self.seen.contains_key("valve.sonic_conductance") {
+            let problem = Problem::BothGiven {
+                key: "valve.nominal_flow".into(),
+                other: "valve.sonic_conductance".into(),
+            };
+            self.report(offset, problem);
+            self.diagnosed.insert("valve.sonic_conductance".into());
+            return;
+        }
+        let ok = |k: &str, s: &Scenario| {
+            k.split_once('.')
+                .and_then(|(sec, k)| parameters::find(sec, k))
+                .is_some_and(|p| p.range.contains((p.get)(s)))
+        };
+        let keys = ["valve.nominal_flow", "valve.critical_pressure_ratio", "valve.subsonic_index"];
+        if keys.iter().all(|k| ok(k, &self.scenario)) {
+            let q = self.scenario.params.valve.nominal_flow;
+            self.scenario.params.valve.set_nominal_flow(q);
         }
     }
 
@@ -390,6 +440,7 @@ impl Reader<'_> {
                 }
             }
         }
+        self.nominal_flow();
         // Ranges of single values and command values first, from the scenario as read.
         let own_range_ok = |key: &str, s: &Scenario| {
             let spec = key.split_once('.').and_then(|(sec, k)| parameters::find(sec, k));

@@ -1,7 +1,7 @@
 //! Unit strings of scenario files: `"6 bar"`, `"25 mm"`, `"20 °C"` → SI `f64`.
 //!
 //! A value in a scenario file is either a TOML number, taken as SI (Pa, m, m², m³, kg, s, N,
-//! N·s/m, K, m/s, J/(kg·K), Pa·s), or a string `"<number> <unit>"` (the space is optional).
+//! N·s/m, K, m/s, J/(kg·K), Pa·s, N/m, rad), or a string `"<number> <unit>"` (the space is optional).
 //! Each [`Quantity`] accepts the units listed by [`units_for`]; a unit of another quantity, an
 //! unknown unit, a malformed or non-finite number are errors ([`ValueError`]).
 //!
@@ -13,6 +13,8 @@
 //!
 //! **Dimensionless** values are a number, a string holding a number (`"0.7"`), or a percentage
 //! (`"70 %"` = 0.7).
+//!
+//! Angles are in `rad` or `deg` (also `°`), e.g. `inclination = "30 deg"`.
 //!
 //! Temperatures in `°C` (also `degC`) are converted by adding 273.15; there is no bare `C`
 //! (it would read as coulomb).
@@ -85,10 +87,28 @@ const SONIC_CONDUCTANCE: &[Unit] = &[
     u(&["dm³/(s·bar)", "dm^3/(s*bar)", "dm3/(s*bar)", "l/(s*bar)", "l/(s·bar)", "dm³/(s*bar)"], 1e-8, true),
 ];
 const HEAT_TRANSFER: &[Unit] = &[u(&["W/(m²·K)", "W/(m^2*K)", "W/(m2*K)", "W/m^2/K", "W/(m²*K)"], 1.0, true)];
+const STIFFNESS: &[Unit] = &[u(&["N/m"], 1.0, true), u(&["N/mm"], 1e3, true), u(&["kN/m"], 1e3, false)];
+const ANGLE: &[Unit] = &[u(&["deg", "°"], std::f64::consts::PI / 180.0, true), u(&["rad"], 1.0, true)];
+/// Volume flows at the ISO 8778 reference atmosphere ("ANR": 100 kPa, 20 °C, 65 % relative
+/// humidity, ρ0 = 1.185 kg/m³), the reference of ISO 6358 and of catalogue nominal flows. There
+/// is deliberately no `Nl/min`: "normal litres" often mean DIN 1343 conditions (0 °C,
+/// 101.325 kPa, ρ = 1.293 kg/m³), 9 % more air per litre than ANR.
+const VOLUME_FLOW: &[Unit] = &[
+    u(&["l/min", "L/min", "dm³/min", "dm^3/min"], 1e-3 / 60.0, true),
+    u(&["l/s", "L/s", "dm³/s", "dm^3/s"], 1e-3, false),
+    u(&["m³/s", "m^3/s", "m3/s"], 1.0, false),
+];
+/// Frequencies; `rad/s` is an angular frequency ω, converted to f = ω/2π.
+const FREQUENCY: &[Unit] = &[
+    u(&["Hz"], 1.0, true),
+    u(&["kHz"], 1e3, false),
+    u(&["rad/s"], 1.0 / (2.0 * std::f64::consts::PI), false),
+];
+const VOLTAGE: &[Unit] = &[u(&["V"], 1.0, true), u(&["mV"], 1e-3, false)];
 const DIMENSIONLESS: &[Unit] = &[u(&["%"], 1e-2, false)];
 
 /// Every quantity, for looking up which quantity a misplaced unit belongs to.
-const ALL_QUANTITIES: [Quantity; 15] = Quantity::ALL;
+const ALL_QUANTITIES: [Quantity; 20] = Quantity::ALL;
 
 /// The units a scenario file may use for `q`, canonical spelling first in each entry.
 pub fn units_for(q: Quantity) -> &'static [Unit] {
@@ -107,6 +127,11 @@ pub fn units_for(q: Quantity) -> &'static [Unit] {
         Quantity::HeatTransferCoefficient => HEAT_TRANSFER,
         Quantity::Viscosity => VISCOSITY,
         Quantity::SonicConductance => SONIC_CONDUCTANCE,
+        Quantity::Stiffness => STIFFNESS,
+        Quantity::Angle => ANGLE,
+        Quantity::VolumeFlow => VOLUME_FLOW,
+        Quantity::Frequency => FREQUENCY,
+        Quantity::Voltage => VOLTAGE,
         Quantity::Dimensionless => DIMENSIONLESS,
     }
 }
@@ -128,6 +153,11 @@ pub fn quantity_name(q: Quantity) -> &'static str {
         Quantity::HeatTransferCoefficient => "a heat transfer coefficient",
         Quantity::Viscosity => "a dynamic viscosity",
         Quantity::SonicConductance => "a sonic conductance",
+        Quantity::Stiffness => "a spring stiffness",
+        Quantity::Angle => "an angle",
+        Quantity::VolumeFlow => "a volume flow (ANR)",
+        Quantity::Frequency => "a frequency",
+        Quantity::Voltage => "a voltage",
         Quantity::Dimensionless => "a dimensionless number",
     }
 }
@@ -455,6 +485,32 @@ mod tests {
             (Quantity::Temperature, &[("K", 1.0)]),
             (Quantity::GasConstant, &[("J/(kg·K)", 1.0), ("J/(kg*K)", 1.0), ("J/kg/K", 1.0)]),
             (Quantity::Viscosity, &[("Pa·s", 1.0), ("Pa*s", 1.0), ("mPa·s", 1e-3), ("µPa·s", 1e-6)]),
+            (Quantity::Stiffness, &[("N/m", 1.0), ("N/mm", 1e3), ("kN/m", 1e3)]),
+            (
+                Quantity::VolumeFlow,
+                &[
+                    ("l/min", 1e-3 / 60.0),
+                    ("L/min", 1e-3 / 60.0),
+                    ("dm³/min", 1e-3 / 60.0),
+                    ("dm^3/min", 1e-3 / 60.0),
+                    ("l/s", 1e-3),
+                    ("L/s", 1e-3),
+                    ("dm³/s", 1e-3),
+                    ("dm^3/s", 1e-3),
+                    ("m³/s", 1.0),
+                    ("m^3/s", 1.0),
+                    ("m3/s", 1.0),
+                ],
+            ),
+            (
+                Quantity::Frequency,
+                &[("Hz", 1.0), ("kHz", 1e3), ("rad/s", 1.0 / (2.0 * std::f64::consts::PI))],
+            ),
+            (Quantity::Voltage, &[("V", 1.0), ("mV", 1e-3)]),
+            (
+                Quantity::Angle,
+                &[("rad", 1.0), ("deg", std::f64::consts::PI / 180.0), ("°", std::f64::consts::PI / 180.0)],
+            ),
             (Quantity::Dimensionless, &[("%", 1e-2)]),
         ];
         for (q, units) in cases {
@@ -617,7 +673,7 @@ mod tests {
 
     proptest::proptest! {
         #[test]
-        fn pretty_round_trips(mantissa in 1.0f64..10.0, exp in -9i32..9, neg: bool, qi in 0usize..13) {
+        fn pretty_round_trips(mantissa in 1.0f64..10.0, exp in -9i32..9, neg: bool, qi in 0usize..ALL_QUANTITIES.len()) {
             let q = ALL_QUANTITIES[qi];
             let v = if neg { -1.0 } else { 1.0 } * mantissa * 10f64.powi(exp);
             let text = pretty(v, q);
@@ -626,7 +682,7 @@ mod tests {
         }
 
         #[test]
-        fn formatted_numbers_parse_back_with_every_unit(v in -1e6f64..1e6, qi in 0usize..13) {
+        fn formatted_numbers_parse_back_with_every_unit(v in -1e6f64..1e6, qi in 0usize..ALL_QUANTITIES.len()) {
             let q = ALL_QUANTITIES[qi];
             for unit in units_for(q) {
                 let text = format!("{v} {}", unit.names[0]);
