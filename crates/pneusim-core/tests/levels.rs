@@ -6,7 +6,8 @@ use pneusim_core::run::run;
 use pneusim_core::simulation::Simulation;
 use pneusim_core::valve::ValveCommand;
 
-const BAR: f64 = 1e5;
+mod common;
+use common::BAR;
 
 fn fig3() -> Scenario {
     let mut s = Scenario::default();
@@ -70,20 +71,8 @@ fn polytropic_differs_from_isothermal_with_default_exponents() {
 
 #[test]
 fn polytropic_closed_chambers_keep_p_times_v_to_the_alpha() {
-    let mut s = Scenario::default();
-    s.simulation.rtol = 1e-9;
-    s.simulation.atol = 1e-9;
+    let mut s = common::closed_moving_piston();
     s.params.thermodynamics.model = ThermodynamicModel::Polytropic;
-    s.params.leakage.gap = 0.0;
-    s.params.load.coulomb_friction = 0.0;
-    s.params.load.viscous_friction = 0.0;
-    s.initial = Initial {
-        position: 0.15,
-        velocity: 0.8,
-        p1: 3.0 * BAR,
-        p2: 3.0 * BAR,
-        ..Scenario::default().initial
-    };
     let alpha = s.params.thermodynamics.alpha_volume;
     let a = Actuator::new(&s.params);
     let mut sim = Simulation::new(&s.params, &s.initial, &s.simulation).unwrap();

@@ -7,13 +7,10 @@ use pneusim_core::run::run;
 use pneusim_core::simulation::Simulation;
 use pneusim_core::valve::{PortConnection, ValveCommand};
 
-const BAR: f64 = 1e5;
+mod common;
+use common::BAR;
 
-fn tight(mut s: Scenario) -> Scenario {
-    s.simulation.rtol = 1e-9;
-    s.simulation.atol = 1e-9;
-    s
-}
+use common::tight;
 
 fn sim(s: &Scenario) -> Simulation {
     Simulation::new(&s.params, &s.initial, &s.simulation).expect("valid scenario")
@@ -77,17 +74,7 @@ fn leakage_with_piston_held_conserves_total_mass_and_equalises() {
 
 #[test]
 fn closed_chambers_isothermal_keep_p_times_v() {
-    let mut s = tight(Scenario::default());
-    s.params.leakage.gap = 0.0;
-    s.params.load.coulomb_friction = 0.0;
-    s.params.load.viscous_friction = 0.0;
-    s.initial = Initial {
-        position: 0.15,
-        velocity: 0.8,
-        p1: 3.0 * BAR,
-        p2: 3.0 * BAR,
-        ..Scenario::default().initial
-    };
+    let s = common::closed_moving_piston();
     let a = Actuator::new(&s.params);
     let mut sim = sim(&s);
     let (v1, v2) = a.volumes(0.15);
