@@ -24,22 +24,69 @@ pub(crate) struct Phase<'a> {
     /// Sliding direction d = ±1 of a free piston, for the Stribeck friction (model-reference.md §15.3;
     /// unused by the smooth law).
     pub direction: f64,
+    /// Which chambers are cushioned in this phase (model-reference.md §17.4); `openings` already
+    /// include it, spool openings get it in `rhs`.
+    pub cushion: crate::cushion::Active,
+}
+
+impl Phase<'_> {
+    /// Adds the force table's −F_tab(t)/M to dv/dt of a free piston (model-reference.md §17.3;
+    /// nothing without a table).
+    #[inline]
+    fn add_table_force(&self, t: f64, d: &mut State) {
+        let load = &self.actuator.params.load;
+        if self.mode == Mode::Free && !load.force_table.is_empty() {
+            d.v -= load.force_table.value(t) / load.mass;
+        }
+    }
 }
 
 impl<const N: usize> OdeSystem<N> for Phase<'_> {
     #[inline]
-    fn rhs(&self, _t: f64, y: &[f64; N]) -> [f64; N] {
+    fn rhs(&self, t: f64, y: &[f64; N]) -> [f64; N] {
         let layout = self.actuator.layout();
         let s = layout.read(y, self.actuator.params.gas.temperature);
-        if layout.has_spool() {
-            // Openings from the spool position, plus the spool's own equations (crate::spool).
-            let openings = self.actuator.spool.openings(s.spool);
-            let mut d = self.actuator.derivatives_sliding(&s, &openings, self.mode, self.direction);
+        if layout.is_basic() {
+            let mut d = self.actuator.derivatives_sliding(&s, &self.openings, self.mode, self.direction);
+            self.add_table_force(t, &mut d);
+            return d.to_vector();
+        }
+        // Openings from the spool position, plus the spool's own equations (crate::spool).
+        let openings = if layout.spool {
+            self.actuator.cushion.apply(self.actuator.spool.openings(s.spool), self.cushion)
+        } else {
+            self.openings
+        };
+        let mut d = self.actuator.derivatives_sliding(&s, &openings, self.mode, self.direction);
+        if layout.spool {
             (d.spool, d.spool_rate) =
                 self.actuator.spool.derivatives(s.spool, s.spool_rate, self.spool_command);
-            return layout.vector(&d);
         }
-        self.actuator.derivatives_sliding(&s, &self.openings, self.mode, self.direction).to_vector()
+        if let Some(tube) = &self.actuator.tube {
+            // The tube nodes between valve and chambers (crate::tube).
+            (d.tube_p1, d.tube_p2) = tube.node_derivatives(self.actuator, &s, &openings);
+        }
+        if layout.bristle && self.mode == Mode::Free {
+            // LuGre friction with the bristle state (crate::lugre); at a stop v = 0, dz/dt = 0.
+            let load = &self.actuator.params.load;
+            let (friction, dz) = crate::lugre::friction(s.v, s.bristle, load);
+            d.v = (self.actuator.net_force(&s) - friction) / load.mass;
+            d.bristle = dz;
+        }
+        self.add_table_force(t, &mut d);
+        layout.vector(&d)
+    }
+
+    /// ∂f/∂t, nonzero only with a force table (model-reference.md §17.3): ∂v̇/∂t = −Ḟ_tab(t)/M
+    /// while free; the driver ends steps at the table's breakpoints, so it is smooth per step.
+    #[inline]
+    fn time_derivative(&self, t: f64, _y: &[f64; N], _f: &[f64; N]) -> Option<[f64; N]> {
+        let table = &self.actuator.params.load.force_table;
+        if table.is_empty() {
+            return None;
+        }
+        let dv = if self.mode == Mode::Free { -table.slope(t) / self.actuator.params.load.mass } else { 0.0 };
+        Some(self.actuator.layout().vector(&State { v: dv, ..State::default() }))
     }
 
     #[inline]
@@ -92,6 +139,9 @@ pub(crate) enum Event {
     Stick,
     /// The spool reaches an end of its stroke, |s| = 1 (second-order valve dynamics).
     SpoolStop,
+    /// The piston crosses a cushion boundary (model-reference.md §17.4): root `index` of
+    /// [`crate::cushion::Cushion::roots`] (0 enter 1, 1 leave 1, 2 enter 2, 3 leave 2).
+    Cushion(usize),
     Watch(usize),
 }
 
@@ -138,15 +188,22 @@ pub(crate) fn new_engine(
             layout,
         })
     }
+    debug_assert!(layout.len() <= Layout::MAX_LEN);
     match layout.len() {
         4 => make::<4>(s, actuator, rtol, atol, opts),
+        5 => make::<5>(s, actuator, rtol, atol, opts),
         6 => make::<6>(s, actuator, rtol, atol, opts),
-        _ => make::<8>(s, actuator, rtol, atol, opts),
+        7 => make::<7>(s, actuator, rtol, atol, opts),
+        8 => make::<8>(s, actuator, rtol, atol, opts),
+        9 => make::<9>(s, actuator, rtol, atol, opts),
+        10 => make::<10>(s, actuator, rtol, atol, opts),
+        _ => make::<11>(s, actuator, rtol, atol, opts),
     }
 }
 
-/// The RODAS4 solver of `N` states with the layout that names them (`N = layout.len()`; a
-/// 6-state vector is either (x, v, p1, p2, T1, T2) or (x, v, p1, p2, s, ṡ)).
+/// The RODAS4 solver of `N` states with the layout that names them (`N = layout.len()`; one
+/// size serves several layouts, e.g. 6 is (x, v, p1, p2, T1, T2), (x, v, p1, p2, s, ṡ) or
+/// (x, v, p1, p2, p_t1, p_t2)).
 struct Solver<const N: usize> {
     ode: Rodas4<N>,
     layout: Layout,
@@ -190,10 +247,10 @@ where
         let mut first: Option<(f64, Event)> = None;
         if phase.mode != Mode::Free {
             let (a, mode) = (phase.actuator, phase.mode);
-            let margin = |y: &[f64; N]| a.release_margin(&layout.read(y, temperature), mode);
-            let (m0, m1) = (margin(&y0), margin(&y1));
+            let margin = |t: f64, y: &[f64; N]| a.release_margin_at(&layout.read(y, temperature), mode, t);
+            let (m0, m1) = (margin(t0, &y0), margin(t1, &y1));
             if m0 <= 0.0 && m1 > 0.0 {
-                let g = |t| margin(&self.ode.interpolate(t));
+                let g = |t| margin(t, &self.ode.interpolate(t));
                 first = Some((locate_root(g, t0, m0, t1, m1, EVENT_TIME_TOLERANCE), Event::Release));
             }
         }
@@ -214,10 +271,19 @@ where
                 let d = phase.direction;
                 consider(-d * y0[1], -d * y1[1], Event::Stick, &|y| -d * y[1], false);
             }
+            let cushion = &phase.actuator.cushion;
+            if cushion.enabled() {
+                // Cushion boundaries: enter or leave each end's cushion (crate::cushion).
+                let (r0, r1) = (cushion.roots(y0[0]), cushion.roots(y1[0]));
+                let active = [!phase.cushion.0, phase.cushion.0, !phase.cushion.1, phase.cushion.1];
+                for k in (0..4).filter(|&k| active[k]) {
+                    consider(r0[k], r1[k], Event::Cushion(k), &|y| cushion.roots(y[0])[k], false);
+                }
+            }
         }
         if layout.has_spool() {
             // Spool end stops: s rises to +1, or falls to −1 (crate::spool).
-            let i = N - 2;
+            let i = layout.spool_index();
             consider(y0[i] - 1.0, y1[i] - 1.0, Event::SpoolStop, &|y| y[i] - 1.0, false);
             consider(-1.0 - y0[i], -1.0 - y1[i], Event::SpoolStop, &|y| -1.0 - y[i], false);
         }
@@ -259,9 +325,15 @@ where
 
 /// Checks that a state is finite with positive pressures (and temperatures).
 pub(crate) fn check_state(s: &State, t: f64) -> Result<(), Error> {
-    let all = [s.x, s.v, s.p1, s.p2, s.t1, s.t2, s.spool, s.spool_rate];
+    let all = [s.x, s.v, s.p1, s.p2, s.t1, s.t2, s.spool, s.spool_rate, s.tube_p1, s.tube_p2, s.bristle];
     if !all.iter().all(|v| v.is_finite()) {
         return Err(Error::NonPhysicalState { t, what: format!("non-finite state {s:?}") });
+    }
+    if s.tube_p1 <= 0.0 || s.tube_p2 <= 0.0 {
+        return Err(Error::NonPhysicalState {
+            t,
+            what: format!("non-positive tube pressure p_t1 = {} Pa, p_t2 = {} Pa", s.tube_p1, s.tube_p2),
+        });
     }
     if s.p1 <= 0.0 || s.p2 <= 0.0 {
         return Err(Error::NonPhysicalState {

@@ -11,12 +11,15 @@
 pub struct ReadmeDoctests;
 
 pub mod bench;
+pub mod cushion;
 mod engine;
 pub mod error;
+pub mod force_table;
 pub mod friction;
 pub mod gas;
 pub mod iso6358;
 pub mod load;
+pub mod lugre;
 pub mod model;
 pub mod orifice;
 pub mod output;
@@ -27,4 +30,5 @@ pub mod simulation;
 pub mod spool;
 pub mod state;
 pub mod trace;
+pub mod tube;
 pub mod valve;

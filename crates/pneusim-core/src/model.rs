@@ -24,6 +24,14 @@ pub struct ChamberFlows {
     pub leakage: f64,
 }
 
+/// Cylinder force F_c = p1·A1 − p2·A2 [N] for chamber pressures p1, p2 [Pa] and effective
+/// piston areas A1, A2 [m²] (model-reference.md §17.1). With equal areas (rodless) it is
+/// computed as (p1 − p2)·A, the paper's form, so the default stays bit for bit.
+#[inline]
+pub fn cylinder_force(p1: f64, p2: f64, a1: f64, a2: f64) -> f64 {
+    if a1 == a2 { (p1 - p2) * a1 } else { p1 * a1 - p2 * a2 }
+}
+
 /// The flow law of the valve paths.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum FlowLaw {
@@ -93,8 +101,16 @@ pub struct Actuator {
     pub flow: FlowLaw,
     /// Spool dynamics and opening characteristic of the valve ([`crate::spool`]).
     pub spool: crate::spool::Spool,
+    /// End-position cushions ([`crate::cushion`], model-reference.md §17.4).
+    pub cushion: crate::cushion::Cushion,
+    /// Tubes between valve and chambers, if `tube.length` > 0 ([`crate::tube`]).
+    pub tube: Option<crate::tube::Tube>,
     /// Piston area, A [m²].
     pub area: f64,
+    /// Effective area of chamber 1, A1 [m²] (A, or A − A_r with the rod on side 1; §17.1).
+    pub area_1: f64,
+    /// Effective area of chamber 2, A2 [m²] (A − A_r with the rod on side 2, else A).
+    pub area_2: f64,
     /// R·T [J/kg].
     rt: f64,
     /// h³·π·D / (24·μ·R·T·l_s), so that G = k·(p1² − p2²) [kg/(s·Pa²)].
@@ -125,14 +141,27 @@ impl Actuator {
             )),
         };
         let spool = crate::spool::Spool::new(valve);
-        Actuator { params: *params, flow, spool, area: cyl.area(), rt, leakage_coefficient }
+        let (area_1, area_2) = cyl.areas();
+        let tube = crate::tube::Tube::new(params);
+        Actuator {
+            params: *params,
+            flow,
+            spool,
+            cushion: crate::cushion::Cushion::new(cyl, valve),
+            tube,
+            area: cyl.area(),
+            area_1,
+            area_2,
+            rt,
+            leakage_coefficient,
+        }
     }
 
-    /// Chamber volumes V1 = V01 + A·x, V2 = V02 + A·(L − x) [m³].
+    /// Chamber volumes V1 = V01 + A1·x, V2 = V02 + A2·(L − x) [m³] (A1 = A2 = A rodless).
     #[inline]
     pub fn volumes(&self, x: f64) -> (f64, f64) {
         let c = &self.params.cylinder;
-        (c.dead_volume_1 + self.area * x, c.dead_volume_2 + self.area * (c.stroke - x))
+        (c.dead_volume_1 + self.area_1 * x, c.dead_volume_2 + self.area_2 * (c.stroke - x))
     }
 
     /// Air masses m_i = p_i·V_i/(R·T) in the chambers [kg].
@@ -141,10 +170,10 @@ impl Actuator {
         (s.p1 * v1 / self.rt, s.p2 * v2 / self.rt)
     }
 
-    /// Cylinder force F_c = (p1 − p2)·A [N].
+    /// Cylinder force F_c = p1·A1 − p2·A2 [N] ([`cylinder_force`]).
     #[inline]
     pub fn cylinder_force(&self, s: &State) -> f64 {
-        (s.p1 - s.p2) * self.area
+        cylinder_force(s.p1, s.p2, self.area_1, self.area_2)
     }
 
     /// Net force on the piston before friction, F_net = F_c − F_load(x) [N], with
@@ -153,6 +182,23 @@ impl Actuator {
     #[inline]
     pub fn net_force(&self, s: &State) -> f64 {
         self.cylinder_force(s) - crate::load::external_force(&self.params.load, s.x)
+    }
+
+    /// The force table's F_tab(t) [N] (model-reference.md §17.3; 0 without a table).
+    #[inline]
+    pub fn table_force(&self, t: f64) -> f64 {
+        self.params.load.force_table.value(t)
+    }
+
+    /// F_net at time `t` [s]: [`Actuator::net_force`] − F_tab(t) (model-reference.md §17.3);
+    /// exactly `net_force` without a force table. The release rules take F_net from here.
+    #[inline]
+    pub fn net_force_at(&self, s: &State, t: f64) -> f64 {
+        if self.params.load.force_table.is_empty() {
+            self.net_force(s)
+        } else {
+            self.net_force(s) - self.table_force(t)
+        }
     }
 
     /// Friction F_f(v) [N] of the law `load.friction_model` ([`crate::friction`]):
@@ -179,6 +225,9 @@ impl Actuator {
         match l.friction_model {
             FrictionModel::Smooth => crate::friction::smooth(v, l),
             FrictionModel::Stribeck => crate::friction::stribeck(v, direction, l),
+            // LuGre's steady sliding friction, the Stribeck curve; the dynamic force of the
+            // bristle state is applied by the engine (crate::lugre).
+            FrictionModel::LuGre => crate::friction::stribeck(v, direction, l),
         }
     }
 
@@ -188,7 +237,9 @@ impl Actuator {
         let l = &self.params.load;
         match l.friction_model {
             FrictionModel::Smooth => crate::friction::smooth_slope(v, l),
-            FrictionModel::Stribeck => crate::friction::stribeck_slope(v, direction, l),
+            FrictionModel::Stribeck | FrictionModel::LuGre => {
+                crate::friction::stribeck_slope(v, direction, l)
+            }
         }
     }
 
@@ -206,14 +257,19 @@ impl Actuator {
         let l = &self.params.load;
         match l.friction_model {
             FrictionModel::Smooth => l.coulomb_friction,
-            FrictionModel::Stribeck => l.static_friction,
+            FrictionModel::Stribeck | FrictionModel::LuGre => l.static_friction,
         }
     }
 
     /// Sliding direction of a free piston in state `s` (±1): the sign of v, or at v = 0 the
     /// sign of F_net (the way it will start to move); 0 if both are 0.
     pub fn slide_direction(&self, s: &State) -> f64 {
-        let d = if s.v != 0.0 { s.v } else { self.net_force(s) };
+        self.slide_direction_at(s, 0.0)
+    }
+
+    /// [`Actuator::slide_direction`] with F_net at time `t` ([`Actuator::net_force_at`]).
+    pub fn slide_direction_at(&self, s: &State, t: f64) -> f64 {
+        let d = if s.v != 0.0 { s.v } else { self.net_force_at(s, t) };
         if d > 0.0 {
             1.0
         } else if d < 0.0 {
@@ -275,7 +331,7 @@ impl Actuator {
     /// dy/dt in `mode` with valve openings `o`. Isothermal level (MODEL.md §4):
     ///
     /// ```text
-    /// dp1/dt = (R·T·ṁ1 − p1·A·v)/V1      dp2/dt = (R·T·ṁ2 + p2·A·v)/V2
+    /// dp1/dt = (R·T·ṁ1 − p1·A1·v)/V1    dp2/dt = (R·T·ṁ2 + p2·A2·v)/V2   (A1 = A2 = A rodless, §17.1)
     /// dx/dt = v,  M·dv/dt = F_c − F_f(v) − F_load      (free)
     /// dx/dt = dv/dt = 0, v = 0 in the pressure equations  (at a stop)
     /// ```
@@ -292,27 +348,27 @@ impl Actuator {
             }
             Mode::AtLeftStop | Mode::AtRightStop | Mode::Stuck => (0.0, 0.0, 0.0),
         };
-        let av = self.area * v;
+        // dV1/dt = A1·v, dV2/dt = −A2·v
+        let (av1, av2) = (self.area_1 * v, self.area_2 * v);
         let (dp1, dp2) = match self.params.thermodynamics.model {
             ThermodynamicModel::Isothermal => {
-                let flows = self.chamber_flows(s.p1, s.p2, o);
-                ((self.rt * flows.chamber_1 - s.p1 * av) / v1, (self.rt * flows.chamber_2 + s.p2 * av) / v2)
+                let (in1, in2) = self.chamber_inflows(s, o);
+                ((self.rt * in1.net() - s.p1 * av1) / v1, (self.rt * in2.net() + s.p2 * av2) / v2)
             }
             ThermodynamicModel::Polytropic => {
                 let th = &self.params.thermodynamics;
-                let (in1, in2) = self.inflows(s.p1, s.p2, o);
+                let (in1, in2) = self.chamber_inflows(s, o);
                 let net = |f: &ChamberInflows| {
                     let (i, out) = f.split();
                     th.alpha_in * i - th.alpha_out * out
                 };
-                // dV1/dt = A·v, dV2/dt = −A·v
                 (
-                    (self.rt * net(&in1) - th.alpha_volume * s.p1 * av) / v1,
-                    (self.rt * net(&in2) + th.alpha_volume * s.p2 * av) / v2,
+                    (self.rt * net(&in1) - th.alpha_volume * s.p1 * av1) / v1,
+                    (self.rt * net(&in2) + th.alpha_volume * s.p2 * av2) / v2,
                 )
             }
             ThermodynamicModel::Energy => {
-                let (c1, c2) = self.energy_balances(s, o, v1, v2, av);
+                let (c1, c2) = self.energy_balances(s, o, v1, v2, av1, av2);
                 return State {
                     x: dx,
                     v: dv,
@@ -322,18 +378,29 @@ impl Actuator {
                     t2: c2.1,
                     spool: 0.0,
                     spool_rate: 0.0,
+                    ..State::default()
                 };
             }
         };
-        State { x: dx, v: dv, p1: dp1, p2: dp2, t1: 0.0, t2: 0.0, spool: 0.0, spool_rate: 0.0 }
+        State { x: dx, v: dv, p1: dp1, p2: dp2, ..State::default() }
+    }
+
+    /// The signed flows into each chamber: from the valve ([`Actuator::inflows`]) or, with
+    /// tubes, from the tube nodes ([`crate::tube::Tube::chamber_inflows`]).
+    #[inline]
+    fn chamber_inflows(&self, s: &State, o: &Openings) -> (ChamberInflows, ChamberInflows) {
+        match &self.tube {
+            None => self.inflows(s.p1, s.p2, o),
+            Some(tube) => tube.chamber_inflows(self, s),
+        }
     }
 
     /// (dp_i/dt, dT_i/dt) of both chambers on the energy level (MODEL.md §13), with
-    /// dV1/dt = A·v = `av` and dV2/dt = −A·v:
+    /// dV1/dt = A1·v = `av1` and dV2/dt = −A2·v = −`av2` (A1 = A2 = A rodless, §17.1):
     ///
     /// ```text
     /// H_i = Σ ṁ_k·T_up,k                       (signed flows into chamber i)
-    /// Q_i = h_w·A_w,i·(T_w − T_i),   A_w,1 = 2A + πD(x + V01/A),  A_w,2 = 2A + πD(L − x + V02/A)
+    /// Q_i = h_w·A_w,i·(T_w − T_i),   A_w,1 = 2A1 + πD(x + V01/A1),  A_w,2 = 2A2 + πD(L − x + V02/A2)
     /// dp_i/dt = (γR/V_i)·H_i + (γ−1)·Q_i/V_i − γ·p_i·(dV_i/dt)/V_i
     /// dT_i/dt = T_i·((dp_i/dt)/p_i + (dV_i/dt)/V_i − Σṁ_k/m_i),   m_i = p_i·V_i/(R·T_i)
     /// ```
@@ -347,7 +414,8 @@ impl Actuator {
         o: &Openings,
         v1: f64,
         v2: f64,
-        av: f64,
+        av1: f64,
+        av2: f64,
     ) -> ((f64, f64), (f64, f64)) {
         let gas = &self.params.gas;
         let (gamma, r, t) = (gas.heat_capacity_ratio, gas.gas_constant, gas.temperature);
@@ -366,8 +434,9 @@ impl Actuator {
         let g = self.leakage(s.p1, s.p2) * t / tg;
         let cyl = &self.params.cylinder;
         let perimeter = std::f64::consts::PI * cyl.bore;
-        let wall_1 = 2.0 * self.area + perimeter * (s.x + cyl.dead_volume_1 / self.area);
-        let wall_2 = 2.0 * self.area + perimeter * (cyl.stroke - s.x + cyl.dead_volume_2 / self.area);
+        let (a1, a2) = (self.area_1, self.area_2);
+        let wall_1 = 2.0 * a1 + perimeter * (s.x + cyl.dead_volume_1 / a1);
+        let wall_2 = 2.0 * a2 + perimeter * (cyl.stroke - s.x + cyl.dead_volume_2 / a2);
         let chamber = |p: f64, temp: f64, vol: f64, dvol: f64, flows: [(f64, f64); 3], wall: f64| {
             let h: f64 = flows.iter().map(|(m, tu)| m * tu).sum();
             let m_net: f64 = flows.iter().map(|(m, _)| m).sum();
@@ -377,15 +446,20 @@ impl Actuator {
             (dp, temp * (dp / p + dvol / vol - m_net / mass))
         };
         (
-            chamber(s.p1, s.t1, v1, av, [(qs1, ts1), (-qe1, te1), (-g, tg)], wall_1),
-            chamber(s.p2, s.t2, v2, -av, [(qs2, ts2), (-qe2, te2), (g, tg)], wall_2),
+            chamber(s.p1, s.t1, v1, av1, [(qs1, ts1), (-qe1, te1), (-g, tg)], wall_1),
+            chamber(s.p2, s.t2, v2, -av2, [(qs2, ts2), (-qe2, te2), (g, tg)], wall_2),
         )
     }
 
     /// The state layout of this actuator's thermodynamic level and valve dynamics.
     #[inline]
     pub fn layout(&self) -> Layout {
-        Layout::of(self.params.thermodynamics.model == ThermodynamicModel::Energy, self.spool.dynamic)
+        Layout {
+            temperatures: self.params.thermodynamics.model == ThermodynamicModel::Energy,
+            spool: self.spool.dynamic,
+            tubes: self.tube.is_some(),
+            bristle: self.params.load.friction_model == FrictionModel::LuGre,
+        }
     }
 
     /// Whether [`Actuator::jacobian`] is exact for this actuator (isothermal level with the
@@ -400,10 +474,12 @@ impl Actuator {
     ///
     /// ```text
     /// ∂ẋ/∂v = 1                                   (free)
-    /// ∂v̇/∂v = −(c_v + F_C/v_s·sech²(v/v_s))/M,  ∂v̇/∂p1 = A/M,  ∂v̇/∂p2 = −A/M   (free)
-    /// ∂ṗ1/∂x = −ṗ1·A/V1,  ∂ṗ1/∂v = −p1·A/V1,  ∂ṗ1/∂p1 = (R·T·∂ṁ1/∂p1 − A·v)/V1,  ∂ṗ1/∂p2 = R·T·∂ṁ1/∂p2/V1
-    /// ∂ṗ2/∂x = +ṗ2·A/V2,  ∂ṗ2/∂v = +p2·A/V2,  ∂ṗ2/∂p1 = R·T·∂ṁ2/∂p1/V2,  ∂ṗ2/∂p2 = (R·T·∂ṁ2/∂p2 + A·v)/V2
+    /// ∂v̇/∂v = −(c_v + F_C/v_s·sech²(v/v_s))/M,  ∂v̇/∂p1 = A1/M,  ∂v̇/∂p2 = −A2/M   (free)
+    /// ∂ṗ1/∂x = −ṗ1·A1/V1,  ∂ṗ1/∂v = −p1·A1/V1,  ∂ṗ1/∂p1 = (R·T·∂ṁ1/∂p1 − A1·v)/V1,  ∂ṗ1/∂p2 = R·T·∂ṁ1/∂p2/V1
+    /// ∂ṗ2/∂x = +ṗ2·A2/V2,  ∂ṗ2/∂v = +p2·A2/V2,  ∂ṗ2/∂p1 = R·T·∂ṁ2/∂p1/V2,  ∂ṗ2/∂p2 = (R·T·∂ṁ2/∂p2 + A2·v)/V2
     /// ```
+    ///
+    /// (A1 = A2 = A for a rodless cylinder, model-reference.md §17.1.)
     ///
     /// At a stop v is 0 in the pressure equations, so the x and v columns vanish.
     ///
@@ -427,7 +503,7 @@ impl Actuator {
         let dm1 = (ds1 - de1 - g1, -g2);
         let dm2 = (g1, ds2 - de2 + g2);
         let (v1, v2) = self.volumes(s.x);
-        let area = self.area;
+        let (a1, a2) = (self.area_1, self.area_2);
         let mut j = [[0.0; 4]; 4];
         let v = match mode {
             Mode::Free => {
@@ -440,20 +516,20 @@ impl Actuator {
                     // F_load = F + k·(x − x0) + M·g·sin θ
                     j[1][0] = -k / l.mass;
                 }
-                j[1][2] = area / l.mass;
-                j[1][3] = -area / l.mass;
-                j[2][0] = -f.p1 * area / v1;
-                j[2][1] = -s.p1 * area / v1;
-                j[3][0] = f.p2 * area / v2;
-                j[3][1] = s.p2 * area / v2;
+                j[1][2] = a1 / l.mass;
+                j[1][3] = -a2 / l.mass;
+                j[2][0] = -f.p1 * a1 / v1;
+                j[2][1] = -s.p1 * a1 / v1;
+                j[3][0] = f.p2 * a2 / v2;
+                j[3][1] = s.p2 * a2 / v2;
                 s.v
             }
             Mode::AtLeftStop | Mode::AtRightStop | Mode::Stuck => 0.0,
         };
-        j[2][2] = (self.rt * dm1.0 - area * v) / v1;
+        j[2][2] = (self.rt * dm1.0 - a1 * v) / v1;
         j[2][3] = self.rt * dm1.1 / v1;
         j[3][2] = self.rt * dm2.0 / v2;
-        j[3][3] = (self.rt * dm2.1 + area * v) / v2;
+        j[3][3] = (self.rt * dm2.1 + a2 * v) / v2;
         j
     }
 
@@ -462,7 +538,12 @@ impl Actuator {
     /// law (model-reference.md §15.3) F_S replaces F_C ([`Actuator::breakaway_force`]), and a piston in
     /// mid-stroke with v = 0 and |F_net| ≤ F_S is stuck.
     pub fn initial_mode(&self, s: &State) -> Mode {
-        let f = self.net_force(s);
+        self.initial_mode_at(s, 0.0)
+    }
+
+    /// [`Actuator::initial_mode`] with F_net at time `t` ([`Actuator::net_force_at`]).
+    pub fn initial_mode_at(&self, s: &State, t: f64) -> Mode {
+        let f = self.net_force_at(s, t);
         let fc = self.breakaway_force();
         if s.x <= 0.0 && s.v <= 0.0 && f <= fc {
             Mode::AtLeftStop
@@ -479,8 +560,13 @@ impl Actuator {
     /// A piston at a stop that moves into it (x ≤ 0 with v < 0, or x ≥ L with v > 0) but is
     /// pushed away by more than F_C hits the stop at t = 0 (v = 0) and is free at once.
     pub fn initial_state(&self, s: &State) -> (State, Mode) {
+        self.initial_state_at(s, 0.0)
+    }
+
+    /// [`Actuator::initial_state`] with F_net at time `t` (for [`crate::simulation::Simulation::set_state`]).
+    pub fn initial_state_at(&self, s: &State, t: f64) -> (State, Mode) {
         let stroke = self.params.cylinder.stroke;
-        let mode = self.initial_mode(s);
+        let mode = self.initial_mode_at(s, t);
         let into_stop = (s.x <= 0.0 && s.v < 0.0) || (s.x >= stroke && s.v > 0.0);
         let s = match mode {
             Mode::AtLeftStop => State { x: 0.0, v: 0.0, ..*s },
@@ -496,7 +582,12 @@ impl Actuator {
     /// at the left stop when F_net > F_C, at the right stop when F_net < −F_C, stuck when
     /// |F_net| > F_S (F_S replaces F_C at the stops with the Stribeck law).
     pub fn releases(&self, s: &State, mode: Mode) -> bool {
-        self.release_margin(s, mode) > 0.0
+        self.releases_at(s, mode, 0.0)
+    }
+
+    /// [`Actuator::releases`] with F_net at time `t` ([`Actuator::net_force_at`]).
+    pub fn releases_at(&self, s: &State, mode: Mode, t: f64) -> bool {
+        self.release_margin_at(s, mode, t) > 0.0
     }
 
     /// Root function of the release event: F_net − F_C at the left stop, −F_C − F_net at the
@@ -504,7 +595,13 @@ impl Actuator {
     /// [`Actuator::breakaway_force`] (F_S with the Stribeck law).
     #[inline]
     pub fn release_margin(&self, s: &State, mode: Mode) -> f64 {
-        let f = self.net_force(s);
+        self.release_margin_at(s, mode, 0.0)
+    }
+
+    /// [`Actuator::release_margin`] with F_net at time `t` ([`Actuator::net_force_at`]).
+    #[inline]
+    pub fn release_margin_at(&self, s: &State, mode: Mode, t: f64) -> f64 {
+        let f = self.net_force_at(s, t);
         let fc = self.breakaway_force();
         match mode {
             Mode::AtLeftStop => f - fc,
@@ -530,6 +627,11 @@ impl Actuator {
             t2: t,
             spool: 1.0,
             spool_rate: self.spool.omega,
+            tube_p1: ps,
+            tube_p2: ps,
+            // presliding range F_S/σ0 (LuGre)
+            bristle: self.params.load.static_friction.max(self.params.load.coulomb_friction).max(1e-3)
+                / self.params.load.bristle_stiffness,
         };
         if N == self.layout().len() {
             self.layout().vector(&scales)

@@ -4,7 +4,7 @@
 //! scenario reference, so they cannot drift apart.
 
 use crate::error::InvalidParameter;
-use crate::params::{FlowModel, FrictionModel, Method, Scenario, ThermodynamicModel, ValveDynamics};
+use crate::params::{FlowModel, FrictionModel, Method, RodSide, Scenario, ThermodynamicModel, ValveDynamics};
 
 /// The physical quantity of a parameter, which fixes its SI unit and the unit strings a
 /// scenario file may use for it.
@@ -268,6 +268,9 @@ pub static PARAMETERS: &[ParamSpec] = &[
     param!("valve"."centre_leakage_area", Area, 0.0, Range::NON_NEGATIVE,
         "Leakage area a_L open on every path at any spool position (at most max_area)",
         params.valve.centre_leakage_area),
+    param!("valve"."max_spool_rate", Frequency, 0.0, Range::NON_NEGATIVE,
+        "Spool rate limit ṡ_max in normalised strokes per second, 1/s (dynamics = \"second_order\"; 0 = no limit)",
+        params.valve.max_spool_rate),
     param!("cylinder"."bore", Length, 25e-3, Range::POSITIVE,
         "Piston diameter D", params.cylinder.bore),
     param!("cylinder"."stroke", Length, 0.3, Range::POSITIVE,
@@ -282,6 +285,15 @@ pub static PARAMETERS: &[ParamSpec] = &[
     param!("cylinder"."min_rebound_velocity", Velocity, 1e-3, Range::POSITIVE,
         "Rebound speed v_min below which a bouncing piston comes to rest at the stop",
         params.cylinder.min_rebound_velocity),
+    param!("cylinder"."rod_diameter", Length, 0.0, Range::NON_NEGATIVE,
+        "Piston rod diameter d (< bore; 0 = rodless): the rod side's area is π(D² − d²)/4",
+        params.cylinder.rod_diameter),
+    param!("cylinder"."cushion_length", Length, 0.0, Range::NON_NEGATIVE,
+        "End-position cushion length l_c (≤ stroke/2; 0 = no cushioning): within it the exhausting chamber vents through the throttle",
+        params.cylinder.cushion_length),
+    param!("cylinder"."cushion_throttle_area", Area, 1e-6, Range::NON_NEGATIVE,
+        "Area a_c of the cushion throttle, in series with the valve's exhaust path (cushion_length > 0)",
+        params.cylinder.cushion_throttle_area),
     param!("load"."mass", Mass, 2.0, Range::POSITIVE,
         "Moving mass M (piston + slide + payload)", params.load.mass),
     param!("load"."viscous_friction", Damping, 10.0, Range::NON_NEGATIVE,
@@ -304,6 +316,12 @@ pub static PARAMETERS: &[ParamSpec] = &[
     param!("load"."stribeck_velocity", Velocity, 1e-2, Range::POSITIVE,
         "Stribeck velocity v_st of the decay from F_S to F_C (friction_model = \"stribeck\")",
         params.load.stribeck_velocity),
+    param!("load"."bristle_stiffness", Stiffness, 1e5, Range::POSITIVE,
+        "Bristle stiffness σ0 of the LuGre friction (friction_model = \"lugre\")",
+        params.load.bristle_stiffness),
+    param!("load"."bristle_damping", Damping, 300.0, Range::NON_NEGATIVE,
+        "Bristle damping σ1 of the LuGre friction (friction_model = \"lugre\")",
+        params.load.bristle_damping),
     param!("leakage"."gap", Length, 10e-6, Range::NON_NEGATIVE,
         "Radial gap h of the piston leakage path (0 = no leakage)", params.leakage.gap),
     param!("leakage"."seal_length", Length, 5e-3, Range::POSITIVE,
@@ -321,6 +339,13 @@ pub static PARAMETERS: &[ParamSpec] = &[
     param!("thermodynamics"."wall_temperature", Temperature, 293.15, Range::POSITIVE,
         "Wall temperature T_w (model = \"energy\"; default: gas.temperature)",
         params.thermodynamics.wall_temperature),
+    param!("tube"."length", Length, 0.0, Range::NON_NEGATIVE,
+        "Length L_t of the tube from the valve to each chamber (0 = no tube)", params.tube.length),
+    param!("tube"."inner_diameter", Length, 4e-3, Range::POSITIVE,
+        "Inner diameter d_t of the tubes (tube.length > 0)", params.tube.inner_diameter),
+    param!("tube"."friction_factor", Dimensionless, 0.03, Range::NON_NEGATIVE,
+        "Darcy friction factor f_T of the turbulent part of the tube resistance (tube.length > 0)",
+        params.tube.friction_factor),
     param!("initial"."position", Length, 0.0, Range::NON_NEGATIVE,
         "Initial piston position x(0), in [0, stroke]", initial.position),
     param!("initial"."velocity", Velocity, 0.0, Range::ANY,
@@ -389,7 +414,7 @@ pub static CHOICES: &[ChoiceSpec] = &[
         section: "load",
         key: "friction_model",
         names: FrictionModel::NAMES,
-        description: "Friction law: smooth (c_v·v + F_C·tanh(v/v_s)) or stribeck (with a true stuck mode)",
+        description: "Friction law: smooth (c_v·v + F_C·tanh(v/v_s)), stribeck (with a true stuck mode) or lugre (bristle state)",
         get: |s| s.params.load.friction_model.index(),
         set: |s, i| s.params.load.friction_model = FrictionModel::from_index(i),
     },
@@ -400,6 +425,14 @@ pub static CHOICES: &[ChoiceSpec] = &[
         description: "Valve dynamics: ideal (openings follow the command at once) or second_order spool",
         get: |s| s.params.valve.dynamics.index(),
         set: |s, i| s.params.valve.dynamics = ValveDynamics::from_index(i),
+    },
+    ChoiceSpec {
+        section: "cylinder",
+        key: "rod_side",
+        names: RodSide::NAMES,
+        description: "Chamber the piston rod passes through (cylinder.rod_diameter > 0)",
+        get: |s| s.params.cylinder.rod_side.index(),
+        set: |s, i| s.params.cylinder.rod_side = RodSide::from_index(i),
     },
     ChoiceSpec {
         section: "valve",
@@ -430,7 +463,7 @@ pub const MAX_SAMPLES: f64 = 5e7;
 
 impl Scenario {
     /// Checks every parameter against its range and the rules that tie parameters together:
-    /// x(0) in [0, L]; output_interval ≤ duration; r_lam > b; F_S ≥ F_C (Stribeck friction);
+    /// x(0) in [0, L]; rod d < D; output_interval ≤ duration; r_lam > b; F_S ≥ F_C (Stribeck friction);
     /// spool commands in [−1, 1]; finite trigger values. Returns every violation found, not just the first.
     pub fn validate(&self) -> Result<(), Vec<InvalidParameter>> {
         let mut errors = Vec::new();
@@ -451,6 +484,14 @@ impl Scenario {
                 key: "initial.position".into(),
                 value: x0.to_string(),
                 allowed: format!("a position in [0, {}] m (0 to the stroke)", short_number(stroke)),
+            });
+        }
+        let cyl = &self.params.cylinder;
+        if cyl.rod_diameter > 0.0 && cyl.rod_diameter >= cyl.bore {
+            errors.push(InvalidParameter {
+                key: "cylinder.rod_diameter".into(),
+                value: cyl.rod_diameter.to_string(),
+                allowed: format!("less than cylinder.bore = {} m", short_number(cyl.bore)),
             });
         }
         let sim = &self.simulation;
@@ -505,6 +546,10 @@ impl Scenario {
             });
         }
         errors.extend(crate::spool::validate(self));
+        errors.extend(crate::force_table::validate(&self.params.load.force_table));
+        errors.extend(crate::cushion::validate(self));
+        errors.extend(crate::tube::validate(self));
+        errors.extend(crate::lugre::validate(self));
         for (i, c) in self.commands.iter().enumerate() {
             let n = i + 1;
             let (tkey, tv) = match c.trigger {

@@ -63,6 +63,9 @@ pub struct ValveParams {
     /// Leakage area open on every path whatever the spool position, a_L [m²] (the flow
     /// law sees the fraction a_L/a_max, also with ISO 6358).
     pub centre_leakage_area: f64,
+    /// Largest spool speed, ṡ_max [1/s] (normalised strokes per second; second order only;
+    /// 0 = no limit; model-reference.md §17.2).
+    pub max_spool_rate: f64,
 }
 
 impl ValveParams {
@@ -79,7 +82,8 @@ impl ValveParams {
     }
 }
 
-/// Symmetric rodless double-acting cylinder.
+/// Double-acting cylinder: rodless and symmetric by default, or with a piston rod in one
+/// chamber (model-reference.md §17.1).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Cylinder {
     /// Piston diameter, D [m].
@@ -96,12 +100,35 @@ pub struct Cylinder {
     /// Smallest rebound speed, v_min [m/s]: an impact whose rebound e·|v| is below it ends
     /// the bouncing and the piston rests at the stop (model-reference.md §15.1).
     pub min_rebound_velocity: f64,
+    /// Piston rod diameter, d [m]; 0 = rodless (both piston faces of area A).
+    pub rod_diameter: f64,
+    /// Chamber the piston rod passes through (model-reference.md §17.1).
+    pub rod_side: RodSide,
+    /// End-position cushion length, l_c [m]; 0 = no cushioning (model-reference.md §17.4).
+    pub cushion_length: f64,
+    /// Area of the cushion throttle, a_c [m²] (model-reference.md §17.4).
+    pub cushion_throttle_area: f64,
 }
 
 impl Cylinder {
     /// Piston area, A = π·D²/4 [m²].
     pub fn area(&self) -> f64 {
         std::f64::consts::PI * self.bore * self.bore / 4.0
+    }
+
+    /// Rod cross-section, A_r = π·d²/4 [m²].
+    pub fn rod_area(&self) -> f64 {
+        std::f64::consts::PI * self.rod_diameter * self.rod_diameter / 4.0
+    }
+
+    /// Effective piston areas (A1, A2) [m²]: A on the rodless side, A − A_r on the rod side
+    /// (model-reference.md §17.1). With d = 0 both are exactly A.
+    pub fn areas(&self) -> (f64, f64) {
+        let (a, rod) = (self.area(), self.rod_area());
+        match self.rod_side {
+            RodSide::Two => (a, a - rod),
+            RodSide::One => (a - rod, a),
+        }
     }
 }
 
@@ -125,12 +152,30 @@ pub struct Load {
     /// Inclination of the axis, θ [rad], positive when +x points uphill; gravity adds
     /// M·g·sin θ to F_load (model-reference.md §15.2).
     pub inclination: f64,
+    /// External force as a function of time, F_tab(t) [N], added to F_load
+    /// (model-reference.md §17.3); empty (0) by default.
+    pub force_table: crate::force_table::ForceTable,
     /// Friction law (MODEL.md §6, §15.3).
     pub friction_model: FrictionModel,
     /// Static (break-away) friction force, F_S [N], ≥ F_C (friction_model = stribeck).
     pub static_friction: f64,
-    /// Stribeck velocity, v_st [m/s] (friction_model = stribeck).
+    /// Stribeck velocity, v_st [m/s] (friction_model = stribeck or lugre).
     pub stribeck_velocity: f64,
+    /// Bristle stiffness of the LuGre model, σ0 [N/m] (friction_model = lugre, [`crate::lugre`]).
+    pub bristle_stiffness: f64,
+    /// Bristle damping of the LuGre model, σ1 [N·s/m] (friction_model = lugre).
+    pub bristle_damping: f64,
+}
+
+/// Tubes between the valve and each chamber (model-reference.md §18, [`crate::tube`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Tube {
+    /// Tube length, L_t [m]; 0 = no tube (the valve feeds the chambers directly).
+    pub length: f64,
+    /// Inner diameter, d_t [m].
+    pub inner_diameter: f64,
+    /// Darcy friction factor of the turbulent part of the tube resistance, f_T [–].
+    pub friction_factor: f64,
 }
 
 /// Laminar leakage across the piston (MODEL.md §5).
@@ -152,6 +197,7 @@ pub struct ActuatorParams {
     pub load: Load,
     pub leakage: Leakage,
     pub thermodynamics: Thermodynamics,
+    pub tube: Tube,
 }
 
 /// Initial state of a scenario.
@@ -233,6 +279,18 @@ choice_enum! {
         Smooth = "smooth",
         /// Stribeck curve while sliding, a true stuck mode (x fixed) while |F_net| ≤ F_S.
         Stribeck = "stribeck",
+        /// LuGre bristle model (Canudas de Wit et al. 1995): presliding instead of a stuck mode.
+        LuGre = "lugre",
+    }
+}
+
+choice_enum! {
+    /// The chamber the piston rod passes through (model-reference.md §17.1).
+    RodSide {
+        /// The rod is in chamber 2 (the extending chamber 1 has the full area A).
+        Two = "2",
+        /// The rod is in chamber 1.
+        One = "1",
     }
 }
 
@@ -343,6 +401,7 @@ impl Default for Scenario {
                     damping_ratio: 0.0,
                     overlap: 0.0,
                     centre_leakage_area: 0.0,
+                    max_spool_rate: 0.0,
                 },
                 cylinder: Cylinder {
                     bore: 0.0,
@@ -351,6 +410,10 @@ impl Default for Scenario {
                     dead_volume_2: 0.0,
                     restitution: 0.0,
                     min_rebound_velocity: 0.0,
+                    rod_diameter: 0.0,
+                    rod_side: RodSide::default(),
+                    cushion_length: 0.0,
+                    cushion_throttle_area: 0.0,
                 },
                 load: Load {
                     mass: 0.0,
@@ -361,9 +424,12 @@ impl Default for Scenario {
                     spring_stiffness: 0.0,
                     spring_position: 0.0,
                     inclination: 0.0,
+                    force_table: crate::force_table::ForceTable::EMPTY,
                     friction_model: FrictionModel::default(),
                     static_friction: 0.0,
                     stribeck_velocity: 0.0,
+                    bristle_stiffness: 0.0,
+                    bristle_damping: 0.0,
                 },
                 leakage: Leakage { gap: 0.0, seal_length: 0.0 },
                 thermodynamics: Thermodynamics {
@@ -374,6 +440,7 @@ impl Default for Scenario {
                     heat_transfer_coefficient: 0.0,
                     wall_temperature: 0.0,
                 },
+                tube: Tube { length: 0.0, inner_diameter: 0.0, friction_factor: 0.0 },
             },
             initial: Initial { position: 0.0, velocity: 0.0, p1: 0.0, p2: 0.0, t1: 0.0, t2: 0.0 },
             simulation: SimulationSettings {

@@ -25,7 +25,7 @@ pub fn run(scenario: &Scenario) -> Result<RunOutput, Error> {
     let mut sim = Simulation::new(&scenario.params, &scenario.initial, sim_settings)?;
     let mut grid = OutputGrid::new(sim_settings.duration, sim_settings.output_interval);
     let t_final = grid.end();
-    let area = sim.actuator().area;
+    let areas = (sim.actuator().area_1, sim.actuator().area_2);
     // x, v, p1, p2 are appended segment by segment; t and force are derived at the end.
     let n = grid.last + 1;
     let layout = sim.actuator().layout();
@@ -67,18 +67,23 @@ pub fn run(scenario: &Scenario) -> Result<RunOutput, Error> {
         }
     }
     debug_assert_eq!(states[0].len(), n, "every output instant sampled");
-    let trace = trace_of(states, layout, &grid, area);
+    let trace = trace_of(states, layout, &grid, areas);
     Ok(RunOutput { trace, statistics: sim.statistics(), fired_at })
 }
 
 /// The trace t, x, v, p1, p2, force (then T1, T2 on the energy level) from the sampled
-/// states on `grid`.
-fn trace_of(states: Vec<Vec<f64>>, layout: Layout, grid: &OutputGrid, area: f64) -> Trace {
+/// states on `grid`; force = p1·A1 − p2·A2 with `areas` = (A1, A2) (model-reference.md §17.1).
+fn trace_of(states: Vec<Vec<f64>>, layout: Layout, grid: &OutputGrid, areas: (f64, f64)) -> Trace {
     let t = (0..states[0].len()).map(|k| grid.time(k)).collect();
-    let force = states[2].iter().zip(&states[3]).map(|(p1, p2)| (p1 - p2) * area).collect();
+    let force = states[2]
+        .iter()
+        .zip(&states[3])
+        .map(|(&p1, &p2)| crate::model::cylinder_force(p1, p2, areas.0, areas.1))
+        .collect();
     let mut states = states.into_iter();
     let mechanical: Vec<Vec<f64>> = states.by_ref().take(4).collect();
-    let names = Trace::BASE_COLUMNS.iter().chain(&layout.columns()[4..]);
+    let layout_columns = layout.columns();
+    let names = Trace::BASE_COLUMNS.iter().chain(&layout_columns[4..]);
     let columns = std::iter::once(t)
         .chain(mechanical)
         .chain(std::iter::once(force))

@@ -81,6 +81,8 @@ pub struct Simulation {
     stuck_position: f64,
     /// Spool command u the spool follows (second-order valve dynamics, [`crate::spool`]).
     spool_command: f64,
+    /// Which chambers are cushioned now (model-reference.md §17.4).
+    cushion: crate::cushion::Active,
 }
 
 impl Simulation {
@@ -100,13 +102,26 @@ impl Simulation {
         };
         // With second-order valve dynamics the spool starts at rest at the centre.
         let (p1, p2) = (initial.p1, initial.p2);
-        let state =
-            State { x: initial.position, v: initial.velocity, p1, p2, t1, t2, spool: 0.0, spool_rate: 0.0 };
+        let state = State {
+            x: initial.position,
+            v: initial.velocity,
+            p1,
+            p2,
+            t1,
+            t2,
+            spool: 0.0,
+            spool_rate: 0.0,
+            // Tubes start at the pressure of their chamber, the bristles relaxed.
+            tube_p1: p1,
+            tube_p2: p2,
+            bristle: 0.0,
+        };
         let opts = Options { h_max: settings.duration.max(1e-6), ..Options::default() };
         check_state(&state, 0.0)?;
-        let (state, mode) = actuator.initial_state(&state);
+        let (state, mode) = actuator.initial_state_at(&state, 0.0);
         let engine = new_engine(layout, &state, &actuator, settings.rtol, settings.atol, opts);
         let (direction, stuck_position) = (actuator.slide_direction(&state), state.x);
+        let cushion = actuator.cushion.active_at(state.x);
         Ok(Simulation {
             actuator,
             engine,
@@ -116,6 +131,7 @@ impl Simulation {
             direction,
             stuck_position,
             spool_command: 0.0,
+            cushion,
         })
     }
 
@@ -152,10 +168,11 @@ impl Simulation {
     /// rules for t = 0. On levels without chamber temperatures, `t1` and `t2` are ignored.
     pub fn set_state(&mut self, state: State) -> Result<(), Error> {
         check_state(&state, self.time())?;
-        let (state, mode) = self.actuator.initial_state(&state);
-        self.mode = mode;
-        (self.direction, self.stuck_position) = (self.actuator.slide_direction(&state), state.x);
         let t = self.time();
+        let (state, mode) = self.actuator.initial_state_at(&state, t);
+        self.mode = mode;
+        (self.direction, self.stuck_position) = (self.actuator.slide_direction_at(&state, t), state.x);
+        self.cushion = self.actuator.cushion.active_at(state.x);
         self.engine.restart(t, &state);
         Ok(())
     }
@@ -241,12 +258,16 @@ impl Simulation {
         while self.time() < t_end {
             let phase = Phase {
                 actuator: &self.actuator,
-                openings: self.openings,
+                openings: self.actuator.cushion.apply(self.openings, self.cushion),
                 mode: self.mode,
                 direction: self.direction,
                 spool_command: self.spool_command,
+                cushion: self.cushion,
             };
-            let outcome = self.engine.step(&phase, t_end, watches)?;
+            // Steps end at the force table's breakpoints, so each one sees a smooth
+            // right-hand side (model-reference.md §17.3); t_end without a table.
+            let t_stop = t_end.min(self.actuator.params.load.force_table.next_breakpoint(self.time()));
+            let outcome = self.engine.step(&phase, t_stop, watches)?;
             let pinned = match self.mode {
                 Mode::Free => None,
                 Mode::AtLeftStop => Some(0.0),
@@ -282,7 +303,8 @@ impl Simulation {
                         self.direction = rebound.signum();
                         self.engine.restart(te, &State { v: rebound, ..pinned });
                     } else {
-                        self.mode = if self.actuator.releases(&pinned, mode) { Mode::Free } else { mode };
+                        self.mode =
+                            if self.actuator.releases_at(&pinned, mode, te) { Mode::Free } else { mode };
                         self.direction = if mode == Mode::AtLeftStop { 1.0 } else { -1.0 };
                         self.engine.restart(te, &pinned);
                     }
@@ -293,9 +315,19 @@ impl Simulation {
                         Mode::Stuck => State { x: self.stuck_position, v: 0.0, ..ye },
                         _ => ye,
                     };
-                    self.direction = self.actuator.slide_direction(&State { v: 0.0, ..released });
+                    self.direction = self.actuator.slide_direction_at(&State { v: 0.0, ..released }, te);
                     self.mode = Mode::Free;
                     self.engine.restart(te, &released);
+                }
+                Event::Cushion(k) => {
+                    // A cushion boundary: the throttle switches on (k even) or off (crate::cushion).
+                    let on = k % 2 == 0;
+                    if k < 2 {
+                        self.cushion.0 = on;
+                    } else {
+                        self.cushion.1 = on;
+                    }
+                    self.engine.restart(te, &ye);
                 }
                 Event::SpoolStop => {
                     // The spool hits an end of its stroke: s = ±1, ṡ = 0 (crate::spool).
@@ -307,8 +339,8 @@ impl Simulation {
                     // piston reverses and slides the way F_net pushes it.
                     self.mode_changes += 1;
                     let at_rest = State { v: 0.0, ..ye };
-                    if self.actuator.releases(&at_rest, Mode::Stuck) {
-                        self.direction = self.actuator.slide_direction(&at_rest);
+                    if self.actuator.releases_at(&at_rest, Mode::Stuck, te) {
+                        self.direction = self.actuator.slide_direction_at(&at_rest, te);
                     } else {
                         self.mode = Mode::Stuck;
                         self.stuck_position = at_rest.x;

@@ -68,6 +68,8 @@ pub struct Spool {
     pub overlap: f64,
     /// Leakage fraction, s_L = a_L/a_max [–] in [0, 1].
     pub leakage_fraction: f64,
+    /// Spool rate limit ṡ_max [1/s]; ∞ when `valve.max_spool_rate` = 0 (no limit).
+    pub max_rate: f64,
 }
 
 impl Spool {
@@ -84,6 +86,7 @@ impl Spool {
             damping_ratio: valve.damping_ratio,
             overlap: valve.overlap,
             leakage_fraction,
+            max_rate: if valve.max_spool_rate > 0.0 { valve.max_spool_rate } else { f64::INFINITY },
         }
     }
 
@@ -120,11 +123,34 @@ impl Spool {
     }
 
     /// (ds/dt, dṡ/dt) = (ṡ, ω_n²·(u − s) − 2ζ·ω_n·ṡ) for spool position `s` [–], rate
-    /// `rate` [1/s] and command `u` [–].
+    /// `rate` [1/s] and command `u` [–]; with a rate limit the acceleration goes through
+    /// [`rate_limited`] (model-reference.md §17.2).
     #[inline]
     pub fn derivatives(&self, s: f64, rate: f64, u: f64) -> (f64, f64) {
         let w = self.omega;
-        (rate, w * w * (u - s) - 2.0 * self.damping_ratio * w * rate)
+        let a = w * w * (u - s) - 2.0 * self.damping_ratio * w * rate;
+        if self.max_rate.is_finite() { (rate, rate_limited(a, rate, self.max_rate)) } else { (rate, a) }
+    }
+}
+
+/// The spool acceleration a [1/s²] after the rate limit ṡ_max [1/s] (model-reference.md
+/// §17.2): an acceleration that speeds the spool up (a·ṡ > 0) is scaled by 1 − (ṡ/ṡ_max)²,
+/// one that slows it down passes unchanged:
+///
+/// ```text
+/// s̈ = a·(1 − (ṡ/ṡ_max)²)   if a·ṡ > 0,      s̈ = a   otherwise
+/// ```
+///
+/// Continuous and Lipschitz in (s, ṡ) (both branches agree at a = 0 and at ṡ = 0), so the
+/// solver needs no extra event; |ṡ| = ṡ_max is reached only asymptotically, never crossed (a
+/// trial state beyond it is pushed back, the factor being negative there).
+#[inline]
+pub fn rate_limited(a: f64, rate: f64, max_rate: f64) -> f64 {
+    if a * rate > 0.0 {
+        let r = rate / max_rate;
+        a * (1.0 - r * r)
+    } else {
+        a
     }
 }
 

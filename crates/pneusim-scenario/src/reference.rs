@@ -61,6 +61,13 @@ Every key is optional; a file states only what differs from the defaults.\n\n";
             p.description
         );
     }
+    out += &format!(
+        "| `load.{}` | s, N | empty | an array of [t, F] pairs, finite, t strictly increasing, at most {} | \
+         time and force units per element | External force F_tab(t), piecewise linear, constant beyond the \
+         ends, added to F_load (model-reference.md §17.3) |\n",
+        crate::scenario::FORCE_TABLE_KEY,
+        pneusim_core::force_table::MAX_POINTS
+    );
     out += "\nEach `[[command]]` entry holds exactly one trigger (`t`, `when_position_above`, \
 `when_position_below`) and either `u` (or `voltage`) or one or both of `port_1`, `port_2` \
 (port connections need `valve.dynamics = \"ideal\"`). Commands fire once, \

@@ -124,6 +124,24 @@ pub fn format_resolved(s: &Scenario) -> String {
             c.description.into(),
         ]);
     }
+    let table = &s.params.load.force_table;
+    let points: Vec<String> = table
+        .points()
+        .map(|(t, f)| {
+            format!(
+                "[{} s, {} N]",
+                pneusim_core::parameters::short_number(t),
+                pneusim_core::parameters::short_number(f)
+            )
+        })
+        .collect();
+    rows.push([
+        if table.is_empty() { " " } else { "*" }.into(),
+        format!("load.{}", crate::scenario::FORCE_TABLE_KEY),
+        if table.is_empty() { "empty".into() } else { points.join(", ") },
+        "empty".into(),
+        "External force F_tab(t), piecewise linear in t (model-reference.md §17.3)".into(),
+    ]);
     let header = ["", "parameter", "value", "default", "description"].map(String::from);
     let widths: Vec<usize> = (0..5)
         .map(|c| rows.iter().chain(std::iter::once(&header)).map(|r| r[c].chars().count()).max().unwrap_or(0))

@@ -7,6 +7,7 @@
 
 use std::collections::{HashMap, HashSet};
 
+use pneusim_core::force_table::{ForceTable, MAX_POINTS};
 use pneusim_core::parameters::{self, CHOICES, PARAMETERS, ParamSpec, Quantity};
 use pneusim_core::params::{Command, Scenario, Trigger};
 use pneusim_core::valve::{PortConnection, ValveCommand};
@@ -16,6 +17,8 @@ use toml::de::{DeTable, DeValue};
 use crate::error::{Diagnostic, Problem, ScenarioError};
 use crate::units::{self, Measure};
 
+/// The key of the force table in `[load]` (not a scalar: an array of [t, F] pairs).
+pub const FORCE_TABLE_KEY: &str = "force_table";
 /// Top-level keys that are not sections of scalar parameters.
 const TOP_LEVEL_KEYS: [&str; 3] = ["name", "description", "command"];
 /// Trigger keys of a command, with their quantity.
@@ -221,6 +224,10 @@ impl Reader<'_> {
         for (k, value) in table.iter() {
             let key = k.get_ref().as_ref();
             let path = format!("{section}.{key}");
+            if section == "load" && key == FORCE_TABLE_KEY {
+                self.force_table(&path, value);
+                continue;
+            }
             if let Some(c) = parameters::find_choice(section, key) {
                 let allowed: Vec<(usize, &str)> = c.names.iter().copied().enumerate().collect();
                 if let Some(i) = self.choice(&path, value, &allowed) {
@@ -232,6 +239,9 @@ impl Reader<'_> {
                 let mut allowed: Vec<&str> =
                     PARAMETERS.iter().filter(|p| p.section == section).map(|p| p.key).collect();
                 allowed.extend(CHOICES.iter().filter(|c| c.section == section).map(|c| c.key));
+                if section == "load" {
+                    allowed.push(FORCE_TABLE_KEY);
+                }
                 let suggestion = best_match(key, allowed.iter().copied(), 0.8)
                     .map(|s| format!("{section}.{s}"))
                     .or_else(|| param_elsewhere(key, Some(section)));
@@ -254,6 +264,56 @@ impl Reader<'_> {
                 None => {}
             }
         }
+    }
+
+    /// Reads `load.force_table`, an array of [t, F] pairs (numbers in s and N, or unit
+    /// strings), into the scenario's force table (model-reference.md §17.3). Pairs are named
+    /// `load.force_table[k]`, k from 1; order and finiteness are checked by `Scenario::validate`.
+    fn force_table(&mut self, key: &str, v: &Spanned<DeValue<'_>>) {
+        self.note(key, v);
+        let DeValue::Array(rows) = v.get_ref() else {
+            let problem = Problem::WrongStructure {
+                key: key.to_string(),
+                value: self.raw(v.span()),
+                expected: "an array of [t, F] pairs, e.g. [[0, 0], [0.1, \"50 N\"]]".into(),
+                found: units::toml_type(v.get_ref()),
+            };
+            self.report(v.span().start, problem);
+            return;
+        };
+        let mut table = ForceTable::EMPTY;
+        for (i, row) in rows.iter().enumerate() {
+            let k = format!("{key}[{}]", i + 1);
+            self.note(&k, row);
+            let pair = match row.get_ref() {
+                DeValue::Array(pair) if pair.len() == 2 => pair,
+                other => {
+                    let problem = Problem::WrongStructure {
+                        key: k,
+                        value: self.raw(row.span()),
+                        expected: "a pair [t, F] of a time and a force".into(),
+                        found: units::toml_type(other),
+                    };
+                    self.report(row.span().start, problem);
+                    continue;
+                }
+            };
+            let t = self.absolute(&k, &pair[0], Quantity::Time);
+            let f = self.absolute(&k, &pair[1], Quantity::Force);
+            if let (Some(t), Some(f)) = (t, f)
+                && table.push((t, f)).is_err()
+            {
+                let problem = Problem::WrongStructure {
+                    key: k,
+                    value: self.raw(row.span()),
+                    expected: format!("at most {MAX_POINTS} pairs"),
+                    found: "more",
+                };
+                self.report(row.span().start, problem);
+                break;
+            }
+        }
+        self.scenario.params.load.force_table = table;
     }
 
     fn commands(&mut self, v: &Spanned<DeValue<'_>>) {
