@@ -49,7 +49,7 @@ impl<const N: usize> OdeSystem<N> for Phase<'_> {
         if layout.is_basic() {
             let mut d = self.actuator.derivatives_sliding(&s, &self.openings, self.mode, self.direction);
             self.add_table_force(t, &mut d);
-            return d.to_vector();
+            return layout.vector(&d);
         }
         // Openings from the spool position, plus the spool's own equations (crate::spool).
         let openings = if layout.spool {
@@ -93,7 +93,8 @@ impl<const N: usize> OdeSystem<N> for Phase<'_> {
     fn jacobian(&self, t: f64, y: &[f64; N], f: &[f64; N]) -> [[f64; N]; N] {
         if N == 4 && self.actuator.has_analytic_jacobian() {
             let temperature = self.actuator.params.gas.temperature;
-            let (s, fs) = (State::from_slice(y, temperature), State::from_slice(f, temperature));
+            let basic = Layout::MECHANICAL;
+            let (s, fs) = (basic.read(y, temperature), basic.read(f, temperature));
             let mut j4 = self.actuator.jacobian(&s, &self.openings, self.mode, &fs);
             if self.mode == Mode::Free && self.actuator.sticks() {
                 // Friction slope of this sliding phase's direction (model-reference.md §15.3).

@@ -84,7 +84,7 @@ impl Layout {
     }
 
     /// Whether only the groups of the paper's model and the energy level are present (4 or 6
-    /// states, read by [`State::from_slice`]).
+    /// states, read by [`Layout::read`]).
     #[inline]
     pub fn is_basic(self) -> bool {
         !(self.spool || self.tubes || self.bristle)
@@ -198,46 +198,6 @@ impl Layout {
     }
 }
 
-impl State {
-    /// Reads a flat vector of 4 or 6 states of a layout without spool ([`Layout::Mechanical`]
-    /// or [`Layout::WithTemperatures`]); `temperature` fills T1, T2 when absent. For any
-    /// layout use [`Layout::read`].
-    #[inline]
-    pub fn from_slice(y: &[f64], temperature: f64) -> State {
-        let (t1, t2) = if y.len() >= 6 { (y[4], y[5]) } else { (temperature, temperature) };
-        State {
-            x: y[0],
-            v: y[1],
-            p1: y[2],
-            p2: y[3],
-            t1,
-            t2,
-            spool: 0.0,
-            spool_rate: 0.0,
-            tube_p1: y[2],
-            tube_p2: y[3],
-            bristle: 0.0,
-        }
-    }
-
-    /// Writes the first `y.len()` (4 or 6) states of a layout without spool into `y` (for any
-    /// layout use [`Layout::write`]).
-    #[inline]
-    pub fn write(&self, y: &mut [f64]) {
-        let all = [self.x, self.v, self.p1, self.p2, self.t1, self.t2];
-        let n = y.len();
-        y.copy_from_slice(&all[..n]);
-    }
-
-    /// The flat vector of `N` (4 or 6) states.
-    #[inline]
-    pub fn to_vector<const N: usize>(&self) -> [f64; N] {
-        let mut y = [0.0; N];
-        self.write(&mut y);
-        y
-    }
-}
-
 /// Mode of the end-stop machine (MODEL.md §6).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Mode {
@@ -271,10 +231,11 @@ mod tests {
             tube_p2: 4e5,
             bristle: 0.0,
         };
-        let y4: [f64; 4] = s.to_vector();
-        assert_eq!(State::from_slice(&y4, 293.15), State { t1: 293.15, t2: 293.15, ..s });
-        let y6: [f64; 6] = s.to_vector();
-        assert_eq!(State::from_slice(&y6, 293.15), s);
+        let y4: [f64; 4] = Layout::MECHANICAL.vector(&s);
+        assert_eq!(Layout::MECHANICAL.read(&y4, 293.15), State { t1: 293.15, t2: 293.15, ..s });
+        let with_t = Layout::of(true, false);
+        let y6: [f64; 6] = with_t.vector(&s);
+        assert_eq!(with_t.read(&y6, 293.15), s);
         assert_eq!(Layout::of(true, false).columns().len(), 6);
         assert_eq!(Layout::MECHANICAL.columns()[3], ("p2", "Pa"));
     }

@@ -49,7 +49,8 @@ fn polytropic_with_unit_exponents_is_isothermal() {
         for (x, v, p1, p2) in [(0.1, 0.5, 2e5, 5e5), (0.29, -1.0, 5.9e5, 1.1e5), (0.0, 0.0, 1e5, 6e5)] {
             let st = State { x, v, p1, p2, t1: 293.15, t2: 293.15, ..State::default() };
             let (di, dp) = (ai.derivatives(&st, &o, modes[k % 2]), ap.derivatives(&st, &o, modes[k % 2]));
-            for (a, b) in di.to_vector::<4>().iter().zip(dp.to_vector::<4>()) {
+            let basic = pneusim_core::state::Layout::MECHANICAL;
+            for (a, b) in basic.vector::<4>(&di).iter().zip(basic.vector::<4>(&dp)) {
                 assert!((a - b).abs() <= 1e-12 * a.abs().max(1e-3), "{a} vs {b} at {st:?}, u = {u}");
             }
         }
