@@ -19,7 +19,15 @@ pub const STANDARD_GRAVITY: f64 = 9.80665;
 /// positive when it opposes +x motion.
 #[inline]
 pub fn external_force(load: &Load, x: f64) -> f64 {
-    load.force + load.spring_stiffness * (x - load.spring_position) + gravity_force(load)
+    // The terms that are off (the defaults) are skipped: this runs in every right-hand side.
+    let mut f = load.force;
+    if load.spring_stiffness != 0.0 {
+        f += load.spring_stiffness * (x - load.spring_position);
+    }
+    if load.inclination != 0.0 {
+        f += gravity_force(load);
+    }
+    f
 }
 
 /// Weight component along the axis, M·g·sin θ [N] (positive when it pulls toward −x).
