@@ -7,16 +7,8 @@ use pneusim_core::model::Mode;
 use pneusim_core::params::{Initial, Scenario};
 use pneusim_core::simulation::Simulation;
 
-const BAR: f64 = 1e5;
-
-fn assert_close(what: &str, measured: f64, expected: f64, rel: f64) {
-    let err = (measured - expected).abs() / expected.abs().max(1e-300);
-    println!("{what}: measured {measured:.12e}, expected {expected:.12e}, relative error {err:.2e}");
-    assert!(
-        err <= rel,
-        "{what}: measured {measured:e}, expected {expected:e}, relative error {err:e} > {rel:e}"
-    );
-}
+mod common;
+use common::{BAR, assert_close};
 
 /// Valve closed, p1 = p2 = 1 bar, no leakage: F_c = 0, so F_net = −F_tab(t).
 fn held_at_left_stop(points: &[(f64, f64)]) -> Scenario {

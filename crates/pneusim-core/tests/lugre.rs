@@ -7,7 +7,8 @@ use pneusim_core::model::Mode;
 use pneusim_core::params::{FrictionModel, Initial, Scenario};
 use pneusim_core::simulation::{OutputGrid, PositionWatch, Simulation, Stop};
 
-const BAR: f64 = 1e5;
+mod common;
+use common::{BAR, sim};
 
 /// LuGre friction, F_C = 10 N, F_S = 25 N, v_st = 0.01 m/s, closed valve, no leakage, the
 /// piston at rest in mid-stroke with 3 bar in both chambers, pushed by `force` toward −x.
@@ -22,11 +23,6 @@ fn pushed(force: f64) -> Scenario {
     l.force = force;
     s.initial = Initial { position: 0.15, velocity: 0.0, p1: 3.0 * BAR, p2: 3.0 * BAR, ..s.initial };
     s
-}
-
-fn sim(s: &Scenario) -> Simulation {
-    s.validate().expect("valid scenario");
-    Simulation::new(&s.params, &s.initial, &s.simulation).expect("valid scenario")
 }
 
 /// Largest |x − x(0)| over 1 s, sampled every ms.

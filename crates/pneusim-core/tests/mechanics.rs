@@ -8,20 +8,8 @@ use pneusim_core::params::{FrictionModel, Initial, Scenario};
 use pneusim_core::simulation::{OutputGrid, PositionWatch, Simulation, Stop};
 use pneusim_core::valve::{PortConnection, ValveCommand};
 
-const BAR: f64 = 1e5;
-
-fn sim(s: &Scenario) -> Simulation {
-    Simulation::new(&s.params, &s.initial, &s.simulation).expect("valid scenario")
-}
-
-fn assert_close(what: &str, measured: f64, expected: f64, rel: f64) {
-    let err = (measured - expected).abs() / expected.abs().max(1e-300);
-    println!("{what}: measured {measured:.9e}, expected {expected:.9e}, relative error {err:.2e}");
-    assert!(
-        err <= rel,
-        "{what}: measured {measured:e}, expected {expected:e}, relative error {err:e} > {rel:e}"
-    );
-}
+mod common;
+use common::{BAR, assert_close, sim};
 
 /// No friction, no leakage, chambers so large that the gas hardly pushes: a free mass.
 fn frictionless(position: f64, velocity: f64) -> Scenario {

@@ -9,20 +9,10 @@ use pneusim_core::valve::{PortConnection, ValveCommand};
 
 mod common;
 use common::BAR;
+use common::assert_close;
+use common::sim;
 
 use common::tight;
-
-fn sim(s: &Scenario) -> Simulation {
-    Simulation::new(&s.params, &s.initial, &s.simulation).expect("valid scenario")
-}
-
-fn assert_close(what: &str, measured: f64, expected: f64, rel: f64) {
-    let err = (measured - expected).abs() / expected.abs().max(1e-300);
-    assert!(
-        err <= rel,
-        "{what}: measured {measured:e}, expected {expected:e}, relative error {err:e} > {rel:e}"
-    );
-}
 
 #[test]
 fn closed_valve_no_leakage_no_motion_keeps_pressures() {

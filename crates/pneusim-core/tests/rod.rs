@@ -7,18 +7,11 @@ use pneusim_core::run::run;
 use pneusim_core::simulation::Simulation;
 use std::f64::consts::PI;
 
-const BAR: f64 = 1e5;
+mod common;
+use common::{BAR, assert_close};
+
 const BORE: f64 = 25e-3;
 const ROD: f64 = 10e-3;
-
-fn assert_close(what: &str, measured: f64, expected: f64, rel: f64) {
-    let err = (measured - expected).abs() / expected.abs().max(1e-300);
-    println!("{what}: measured {measured:.9e}, expected {expected:.9e}, relative error {err:.2e}");
-    assert!(
-        err <= rel,
-        "{what}: measured {measured:e}, expected {expected:e}, relative error {err:e} > {rel:e}"
-    );
-}
 
 /// Hand-computed (A1, A2) for the rod on `side`.
 fn areas(side: RodSide) -> (f64, f64) {

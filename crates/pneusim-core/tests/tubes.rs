@@ -8,12 +8,8 @@ use pneusim_core::run::run;
 use pneusim_core::simulation::Simulation;
 use pneusim_core::valve::ValveCommand;
 
-const BAR: f64 = 1e5;
-
-fn sim(s: &Scenario) -> Simulation {
-    s.validate().expect("valid scenario");
-    Simulation::new(&s.params, &s.initial, &s.simulation).expect("valid scenario")
-}
+mod common;
+use common::{BAR, sim};
 
 fn with_tube(mut s: Scenario, length: f64) -> Scenario {
     s.params.tube.length = length;

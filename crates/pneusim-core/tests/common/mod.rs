@@ -1,6 +1,8 @@
-//! Scenarios shared by the integration tests.
+//! Scenarios and checks shared by the integration tests (each test file uses some of them).
+#![allow(dead_code)]
 
 use pneusim_core::params::{Initial, Scenario};
+use pneusim_core::simulation::Simulation;
 
 pub const BAR: f64 = 1e5;
 
@@ -20,4 +22,19 @@ pub fn closed_moving_piston() -> Scenario {
     s.params.load.viscous_friction = 0.0;
     s.initial = Initial { position: 0.15, velocity: 0.8, p1: 3.0 * BAR, p2: 3.0 * BAR, ..s.initial };
     s
+}
+
+/// A simulation of a valid scenario at t = 0.
+pub fn sim(s: &Scenario) -> Simulation {
+    Simulation::new(&s.params, &s.initial, &s.simulation).expect("valid scenario")
+}
+
+/// Asserts `measured` is within relative tolerance `rel` of `expected`, printing both.
+pub fn assert_close(what: &str, measured: f64, expected: f64, rel: f64) {
+    let err = (measured - expected).abs() / expected.abs().max(1e-300);
+    println!("{what}: measured {measured:.9e}, expected {expected:.9e}, relative error {err:.2e}");
+    assert!(
+        err <= rel,
+        "{what}: measured {measured:e}, expected {expected:e}, relative error {err:e} > {rel:e}"
+    );
 }
