@@ -115,6 +115,8 @@ pub struct Actuator {
     rt: f64,
     /// h³·π·D / (24·μ·R·T·l_s), so that G = k·(p1² − p2²) [kg/(s·Pa²)].
     leakage_coefficient: f64,
+    /// The state layout, fixed by the parameters (cached: the right-hand side reads it).
+    layout: Layout,
 }
 
 impl Actuator {
@@ -154,7 +156,19 @@ impl Actuator {
             area_2,
             rt,
             leakage_coefficient,
+            layout: Layout::MECHANICAL,
         }
+        .with_layout()
+    }
+
+    fn with_layout(mut self) -> Actuator {
+        self.layout = Layout {
+            temperatures: self.params.thermodynamics.model == ThermodynamicModel::Energy,
+            spool: self.spool.dynamic,
+            tubes: self.tube.is_some(),
+            bristle: self.params.load.friction_model == FrictionModel::LuGre,
+        };
+        self
     }
 
     /// Chamber volumes V1 = V01 + A1·x, V2 = V02 + A2·(L − x) [m³] (A1 = A2 = A rodless).
@@ -454,12 +468,7 @@ impl Actuator {
     /// The state layout of this actuator's thermodynamic level and valve dynamics.
     #[inline]
     pub fn layout(&self) -> Layout {
-        Layout {
-            temperatures: self.params.thermodynamics.model == ThermodynamicModel::Energy,
-            spool: self.spool.dynamic,
-            tubes: self.tube.is_some(),
-            bristle: self.params.load.friction_model == FrictionModel::LuGre,
-        }
+        self.layout
     }
 
     /// Whether [`Actuator::jacobian`] is exact for this actuator (isothermal level with the

@@ -27,7 +27,7 @@ impl OutputGrid {
     /// The time of instant `k`.
     #[inline]
     pub fn time(&self, k: usize) -> f64 {
-        k as f64 * self.interval
+        (k as i64) as f64 * self.interval
     }
 
     /// The time of the last instant, round(duration/Δ)·Δ.
@@ -148,7 +148,8 @@ impl Segment {
                     let (y0, y1, q1, q2) = (self.y0[i], self.y1[i], self.q1[i], self.q2[i]);
                     let (c1, c2, c3) = (y1 - y0 + q1, q2 - q1, -q2);
                     column.extend((0..n).map(|j| {
-                        let th = a + j as f64 * b;
+                        // (i64 → f64 is one instruction; usize → f64 is several)
+                        let th = a + (j as i64) as f64 * b;
                         y0 + th * (c1 + th * (c2 + th * c3))
                     }));
                 }
