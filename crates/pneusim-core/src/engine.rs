@@ -45,6 +45,26 @@ impl<const N: usize> OdeSystem<N> for Phase<'_> {
     #[inline]
     fn rhs(&self, t: f64, y: &[f64; N]) -> [f64; N] {
         let layout = self.actuator.layout();
+        if N == 4 {
+            // The paper's layout (x, v, p1, p2), the only one with four states: read and
+            // written directly, this is the hot path of the default model.
+            let temperature = self.actuator.params.gas.temperature;
+            let s = State {
+                x: y[0],
+                v: y[1],
+                p1: y[2],
+                p2: y[3],
+                t1: temperature,
+                t2: temperature,
+                tube_p1: y[2],
+                tube_p2: y[3],
+                ..State::default()
+            };
+            let mut d = self.actuator.derivatives_sliding(&s, &self.openings, self.mode, self.direction);
+            self.add_table_force(t, &mut d);
+            let d4 = [d.x, d.v, d.p1, d.p2];
+            return std::array::from_fn(|i| d4[i]);
+        }
         let s = layout.read(y, self.actuator.params.gas.temperature);
         if layout.is_basic() {
             let mut d = self.actuator.derivatives_sliding(&s, &self.openings, self.mode, self.direction);
