@@ -91,7 +91,7 @@ impl OrificeLaw {
         if r <= k.critical_ratio {
             (k.choked, 0.0)
         } else if r <= self.laminar_ratio {
-            let s = r.powf(k.inv_gamma);
+            let s = (k.inv_gamma * r.ln()).exp();
             let root = (s * s - r * s).max(1e-300).sqrt();
             let g = k.inv_gamma;
             let slope = k.subsonic * (2.0 * g * s * s / r - (1.0 + g) * s) / (2.0 * root);
@@ -128,11 +128,12 @@ impl OrificeLaw {
     }
 }
 
-/// C2·√(r^(2/γ) − r^((γ+1)/γ)), evaluated with one `powf`: with s = r^(1/γ),
-/// r^(2/γ) = s² and r^((γ+1)/γ) = r·s.
+/// C2·√(r^(2/γ) − r^((γ+1)/γ)), evaluated with one power: with s = r^(1/γ),
+/// r^(2/γ) = s² and r^((γ+1)/γ) = r·s. s is computed as exp(ln(r)/γ), which is within a few
+/// ulp of `powf` for r ∈ (b, 1] at about half its cost (this runs in every right-hand side).
 #[inline]
 fn subsonic(k: &FlowConstants, r: f64) -> f64 {
-    let s = r.powf(k.inv_gamma);
+    let s = (k.inv_gamma * r.ln()).exp();
     k.subsonic * (s * s - r * s).max(0.0).sqrt()
 }
 
