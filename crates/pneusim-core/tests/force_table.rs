@@ -8,7 +8,7 @@ use pneusim_core::params::{Initial, Scenario};
 use pneusim_core::simulation::Simulation;
 
 mod common;
-use common::{BAR, assert_close};
+use common::{BAR, assert_close, lossless};
 
 /// Valve closed, p1 = p2 = 1 bar, no leakage: F_c = 0, so F_net = −F_tab(t).
 fn held_at_left_stop(points: &[(f64, f64)]) -> Scenario {
@@ -61,12 +61,7 @@ fn without_a_table_the_piston_stays() {
 /// then a = 25 m/s². Checks the time-dependent right-hand side and the breakpoint.
 #[test]
 fn free_mass_follows_the_exact_solution_of_a_force_ramp() {
-    let mut s = Scenario::default();
-    s.simulation.rtol = 1e-9;
-    s.simulation.atol = 1e-9;
-    s.params.leakage.gap = 0.0;
-    s.params.load.coulomb_friction = 0.0;
-    s.params.load.viscous_friction = 0.0;
+    let mut s = lossless(Scenario::default());
     s.params.cylinder.dead_volume_1 = 1e3;
     s.params.cylinder.dead_volume_2 = 1e3;
     s.params.cylinder.stroke = 10.0;

@@ -135,14 +135,9 @@ fn iso6358_laminar_ratio_must_exceed_b() {
 /// A closed, frictionless, leak-free actuator with the piston moving in mid-stroke, on the
 /// energy level with wall heat transfer coefficient `h_w`.
 fn closed_energy(h_w: f64) -> Scenario {
-    let mut s = Scenario::default();
-    s.simulation.rtol = 1e-9;
-    s.simulation.atol = 1e-9;
+    let mut s = common::lossless(Scenario::default());
     s.params.thermodynamics.model = ThermodynamicModel::Energy;
     s.params.thermodynamics.heat_transfer_coefficient = h_w;
-    s.params.leakage.gap = 0.0;
-    s.params.load.coulomb_friction = 0.0;
-    s.params.load.viscous_friction = 0.0;
     s.initial = Initial { position: 0.15, velocity: 1.0, p1: 3.0 * BAR, p2: 2.0 * BAR, t1: 300.0, t2: 280.0 };
     s
 }

@@ -8,14 +8,12 @@ use pneusim_core::params::{FrictionModel, Initial, Scenario};
 use pneusim_core::simulation::{OutputGrid, PositionWatch, Simulation, Stop};
 
 mod common;
-use common::{BAR, sim};
+use common::{BAR, sim, tight};
 
 /// LuGre friction, F_C = 10 N, F_S = 25 N, v_st = 0.01 m/s, closed valve, no leakage, the
 /// piston at rest in mid-stroke with 3 bar in both chambers, pushed by `force` toward −x.
 fn pushed(force: f64) -> Scenario {
-    let mut s = Scenario::default();
-    s.simulation.rtol = 1e-9;
-    s.simulation.atol = 1e-9;
+    let mut s = tight(Scenario::default());
     s.params.leakage.gap = 0.0;
     let l = &mut s.params.load;
     l.friction_model = FrictionModel::LuGre;

@@ -9,16 +9,11 @@ use pneusim_core::simulation::{OutputGrid, PositionWatch, Simulation, Stop};
 use pneusim_core::valve::{PortConnection, ValveCommand};
 
 mod common;
-use common::{BAR, assert_close, sim};
+use common::{BAR, assert_close, lossless, sim};
 
 /// No friction, no leakage, chambers so large that the gas hardly pushes: a free mass.
 fn frictionless(position: f64, velocity: f64) -> Scenario {
-    let mut s = Scenario::default();
-    s.simulation.rtol = 1e-9;
-    s.simulation.atol = 1e-9;
-    s.params.leakage.gap = 0.0;
-    s.params.load.coulomb_friction = 0.0;
-    s.params.load.viscous_friction = 0.0;
+    let mut s = lossless(Scenario::default());
     s.params.cylinder.dead_volume_1 = 1.0;
     s.params.cylinder.dead_volume_2 = 1.0;
     s.initial = Initial { position, velocity, p1: BAR, p2: BAR, ..Scenario::default().initial };
@@ -89,11 +84,7 @@ fn bouncing_ends_after_finitely_many_impacts_and_rests_at_the_stop() {
 fn spring_load_settles_where_the_cylinder_force_balances_it() {
     // Port 1 on supply, port 2 on exhaust: at rest p1 = ps, p2 = pa, and
     // (ps − pa)·A = k·(x_eq − x0).
-    let mut s = Scenario::default();
-    s.simulation.rtol = 1e-9;
-    s.simulation.atol = 1e-9;
-    s.params.leakage.gap = 0.0;
-    s.params.load.coulomb_friction = 0.0;
+    let mut s = lossless(Scenario::default());
     s.params.load.viscous_friction = 50.0;
     s.params.load.spring_stiffness = 5000.0;
     s.params.load.spring_position = 0.1;

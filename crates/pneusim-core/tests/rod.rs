@@ -8,7 +8,7 @@ use pneusim_core::simulation::Simulation;
 use std::f64::consts::PI;
 
 mod common;
-use common::{BAR, assert_close};
+use common::{BAR, assert_close, lossless};
 
 const BORE: f64 = 25e-3;
 const ROD: f64 = 10e-3;
@@ -55,12 +55,7 @@ fn force_at_rest_is_p1_a1_minus_p2_a2_on_either_side() {
 #[test]
 fn closed_chambers_keep_p_times_v_with_the_rod_volumes() {
     for side in [RodSide::Two, RodSide::One] {
-        let mut s = with_rod(side);
-        s.params.leakage.gap = 0.0;
-        s.params.load.coulomb_friction = 0.0;
-        s.params.load.viscous_friction = 0.0;
-        s.simulation.rtol = 1e-9;
-        s.simulation.atol = 1e-9;
+        let mut s = lossless(with_rod(side));
         s.initial = Initial { position: 0.15, velocity: 0.5, p1: 3.0 * BAR, p2: 3.0 * BAR, ..s.initial };
         let (a1, a2) = areas(side);
         let c = s.params.cylinder;
@@ -86,13 +81,9 @@ fn closed_chambers_keep_p_times_v_with_the_rod_volumes() {
 /// piston settles where p1·A1 − p2·A2 = F with p_i = p0·V_i(x0)/V_i(x).
 #[test]
 fn closed_chambers_settle_where_unequal_areas_balance_the_load() {
-    let mut s = with_rod(RodSide::Two);
-    s.params.leakage.gap = 0.0;
-    s.params.load.coulomb_friction = 0.0;
+    let mut s = lossless(with_rod(RodSide::Two));
     s.params.load.viscous_friction = 300.0;
     s.params.load.force = 60.0;
-    s.simulation.rtol = 1e-9;
-    s.simulation.atol = 1e-9;
     let (x0, p0) = (0.15, 3.0 * BAR);
     s.initial = Initial { position: x0, velocity: 0.0, p1: p0, p2: p0, ..s.initial };
     let (a1, a2) = areas(RodSide::Two);

@@ -13,13 +13,20 @@ pub fn tight(mut s: Scenario) -> Scenario {
     s
 }
 
-/// Closed valve, no leakage, no friction, the piston moving at 0.8 m/s from mid-stroke with
-/// 3 bar in both chambers: the test bed of the closed-chamber invariants.
-pub fn closed_moving_piston() -> Scenario {
-    let mut s = tight(Scenario::default());
+/// Tight tolerances, no leakage, no Coulomb or viscous friction: the conservative system the
+/// analytic checks start from.
+pub fn lossless(s: Scenario) -> Scenario {
+    let mut s = tight(s);
     s.params.leakage.gap = 0.0;
     s.params.load.coulomb_friction = 0.0;
     s.params.load.viscous_friction = 0.0;
+    s
+}
+
+/// Closed valve, no leakage, no friction, the piston moving at 0.8 m/s from mid-stroke with
+/// 3 bar in both chambers: the test bed of the closed-chamber invariants.
+pub fn closed_moving_piston() -> Scenario {
+    let mut s = lossless(Scenario::default());
     s.initial = Initial { position: 0.15, velocity: 0.8, p1: 3.0 * BAR, p2: 3.0 * BAR, ..s.initial };
     s
 }
