@@ -268,7 +268,7 @@ where
         let mut first: Option<(f64, Event)> = None;
         if phase.mode != Mode::Free {
             let (a, mode) = (phase.actuator, phase.mode);
-            let margin = |t: f64, y: &[f64; N]| a.release_margin_at(&layout.read(y, temperature), mode, t);
+            let margin = |t: f64, y: &[f64; N]| a.release_margin(&layout.read(y, temperature), mode, t);
             let (m0, m1) = (margin(t0, &y0), margin(t1, &y1));
             if m0 <= 0.0 && m1 > 0.0 {
                 let g = |t| margin(t, &self.ode.interpolate(t));

@@ -277,12 +277,9 @@ impl Actuator {
 
     /// Sliding direction of a free piston in state `s` (±1): the sign of v, or at v = 0 the
     /// sign of F_net (the way it will start to move); 0 if both are 0.
-    pub fn slide_direction(&self, s: &State) -> f64 {
-        self.slide_direction_at(s, 0.0)
-    }
-
-    /// [`Actuator::slide_direction`] with F_net at time `t` ([`Actuator::net_force_at`]).
-    pub fn slide_direction_at(&self, s: &State, t: f64) -> f64 {
+    ///
+    /// F_net is taken at time `t` ([`Actuator::net_force_at`]).
+    pub fn slide_direction(&self, s: &State, t: f64) -> f64 {
         let d = if s.v != 0.0 { s.v } else { self.net_force_at(s, t) };
         if d > 0.0 {
             1.0
@@ -546,12 +543,9 @@ impl Actuator {
     /// x ≥ L, v ≥ 0 and F_net ≥ −F_C → at the right stop; otherwise free. With the Stribeck
     /// law (model-reference.md §15.3) F_S replaces F_C ([`Actuator::breakaway_force`]), and a piston in
     /// mid-stroke with v = 0 and |F_net| ≤ F_S is stuck.
-    pub fn initial_mode(&self, s: &State) -> Mode {
-        self.initial_mode_at(s, 0.0)
-    }
-
-    /// [`Actuator::initial_mode`] with F_net at time `t` ([`Actuator::net_force_at`]).
-    pub fn initial_mode_at(&self, s: &State, t: f64) -> Mode {
+    ///
+    /// F_net is taken at time `t` ([`Actuator::net_force_at`]).
+    pub fn initial_mode(&self, s: &State, t: f64) -> Mode {
         let f = self.net_force_at(s, t);
         let fc = self.breakaway_force();
         if s.x <= 0.0 && s.v <= 0.0 && f <= fc {
@@ -568,14 +562,11 @@ impl Actuator {
     /// The state and mode at t = 0: [`Actuator::initial_mode`], with x and v pinned at a stop.
     /// A piston at a stop that moves into it (x ≤ 0 with v < 0, or x ≥ L with v > 0) but is
     /// pushed away by more than F_C hits the stop at t = 0 (v = 0) and is free at once.
-    pub fn initial_state(&self, s: &State) -> (State, Mode) {
-        self.initial_state_at(s, 0.0)
-    }
-
-    /// [`Actuator::initial_state`] with F_net at time `t` (for [`crate::simulation::Simulation::set_state`]).
-    pub fn initial_state_at(&self, s: &State, t: f64) -> (State, Mode) {
+    ///
+    /// F_net is taken at time `t` ([`Actuator::net_force_at`]).
+    pub fn initial_state(&self, s: &State, t: f64) -> (State, Mode) {
         let stroke = self.params.cylinder.stroke;
-        let mode = self.initial_mode_at(s, t);
+        let mode = self.initial_mode(s, t);
         let into_stop = (s.x <= 0.0 && s.v < 0.0) || (s.x >= stroke && s.v > 0.0);
         let s = match mode {
             Mode::AtLeftStop => State { x: 0.0, v: 0.0, ..*s },
@@ -590,26 +581,19 @@ impl Actuator {
     /// Whether a piston resting in `mode` is released by the net force of state `s`:
     /// at the left stop when F_net > F_C, at the right stop when F_net < −F_C, stuck when
     /// |F_net| > F_S (F_S replaces F_C at the stops with the Stribeck law).
-    pub fn releases(&self, s: &State, mode: Mode) -> bool {
-        self.releases_at(s, mode, 0.0)
-    }
-
-    /// [`Actuator::releases`] with F_net at time `t` ([`Actuator::net_force_at`]).
-    pub fn releases_at(&self, s: &State, mode: Mode, t: f64) -> bool {
-        self.release_margin_at(s, mode, t) > 0.0
+    ///
+    /// F_net is taken at time `t` ([`Actuator::net_force_at`]).
+    pub fn releases(&self, s: &State, mode: Mode, t: f64) -> bool {
+        self.release_margin(s, mode, t) > 0.0
     }
 
     /// Root function of the release event: F_net − F_C at the left stop, −F_C − F_net at the
     /// right stop, |F_net| − F_S when stuck (positive means released); −∞ when free. F_C is
     /// [`Actuator::breakaway_force`] (F_S with the Stribeck law).
+    ///
+    /// F_net is taken at time `t` ([`Actuator::net_force_at`]).
     #[inline]
-    pub fn release_margin(&self, s: &State, mode: Mode) -> f64 {
-        self.release_margin_at(s, mode, 0.0)
-    }
-
-    /// [`Actuator::release_margin`] with F_net at time `t` ([`Actuator::net_force_at`]).
-    #[inline]
-    pub fn release_margin_at(&self, s: &State, mode: Mode, t: f64) -> f64 {
+    pub fn release_margin(&self, s: &State, mode: Mode, t: f64) -> f64 {
         let f = self.net_force_at(s, t);
         let fc = self.breakaway_force();
         match mode {

@@ -118,9 +118,9 @@ impl Simulation {
         };
         let opts = Options { h_max: settings.duration.max(1e-6), ..Options::default() };
         check_state(&state, 0.0)?;
-        let (state, mode) = actuator.initial_state_at(&state, 0.0);
+        let (state, mode) = actuator.initial_state(&state, 0.0);
         let engine = new_engine(layout, &state, &actuator, settings.rtol, settings.atol, opts);
-        let (direction, stuck_position) = (actuator.slide_direction(&state), state.x);
+        let (direction, stuck_position) = (actuator.slide_direction(&state, 0.0), state.x);
         let cushion = actuator.cushion.active_at(state.x);
         Ok(Simulation {
             actuator,
@@ -169,9 +169,9 @@ impl Simulation {
     pub fn set_state(&mut self, state: State) -> Result<(), Error> {
         check_state(&state, self.time())?;
         let t = self.time();
-        let (state, mode) = self.actuator.initial_state_at(&state, t);
+        let (state, mode) = self.actuator.initial_state(&state, t);
         self.mode = mode;
-        (self.direction, self.stuck_position) = (self.actuator.slide_direction_at(&state, t), state.x);
+        (self.direction, self.stuck_position) = (self.actuator.slide_direction(&state, t), state.x);
         self.cushion = self.actuator.cushion.active_at(state.x);
         self.engine.restart(t, &state);
         Ok(())
@@ -303,8 +303,7 @@ impl Simulation {
                         self.direction = rebound.signum();
                         self.engine.restart(te, &State { v: rebound, ..pinned });
                     } else {
-                        self.mode =
-                            if self.actuator.releases_at(&pinned, mode, te) { Mode::Free } else { mode };
+                        self.mode = if self.actuator.releases(&pinned, mode, te) { Mode::Free } else { mode };
                         self.direction = if mode == Mode::AtLeftStop { 1.0 } else { -1.0 };
                         self.engine.restart(te, &pinned);
                     }
@@ -315,7 +314,7 @@ impl Simulation {
                         Mode::Stuck => State { x: self.stuck_position, v: 0.0, ..ye },
                         _ => ye,
                     };
-                    self.direction = self.actuator.slide_direction_at(&State { v: 0.0, ..released }, te);
+                    self.direction = self.actuator.slide_direction(&State { v: 0.0, ..released }, te);
                     self.mode = Mode::Free;
                     self.engine.restart(te, &released);
                 }
@@ -339,8 +338,8 @@ impl Simulation {
                     // piston reverses and slides the way F_net pushes it.
                     self.mode_changes += 1;
                     let at_rest = State { v: 0.0, ..ye };
-                    if self.actuator.releases_at(&at_rest, Mode::Stuck, te) {
-                        self.direction = self.actuator.slide_direction_at(&at_rest, te);
+                    if self.actuator.releases(&at_rest, Mode::Stuck, te) {
+                        self.direction = self.actuator.slide_direction(&at_rest, te);
                     } else {
                         self.mode = Mode::Stuck;
                         self.stuck_position = at_rest.x;
