@@ -6,16 +6,8 @@ use pneusim_core::valve::{PortConnection, ValveCommand};
 use pneusim_scenario::units::ValueError;
 use pneusim_scenario::{Diagnostic, Problem, ScenarioError, parse_scenario};
 
-/// The diagnostics of a file that must fail.
-fn errors(text: &str) -> Vec<Diagnostic> {
-    match parse_scenario(text, "test") {
-        Ok(s) => panic!("expected an error for\n{text}\ngot {s:?}"),
-        Err(e) => {
-            println!("{e}");
-            e.diagnostics().to_vec()
-        }
-    }
-}
+mod common;
+use common::errors;
 
 /// The only diagnostic of a file that must fail with exactly one problem.
 fn error(text: &str) -> Diagnostic {

@@ -2,14 +2,10 @@
 //! the force table; their units and validation errors.
 
 use pneusim_core::params::RodSide;
-use pneusim_scenario::{Diagnostic, parse_scenario};
+use pneusim_scenario::parse_scenario;
 
-fn errors(text: &str) -> Vec<Diagnostic> {
-    match parse_scenario(text, "test") {
-        Ok(s) => panic!("expected an error for\n{text}\ngot {s:?}"),
-        Err(e) => e.diagnostics().to_vec(),
-    }
-}
+mod common;
+use common::errors;
 
 #[test]
 fn extension_keys_read_with_their_units() {

@@ -2,14 +2,10 @@
 //! and gravity loads, Stribeck friction; their units and validation errors.
 
 use pneusim_core::params::{FrictionModel, Scenario};
-use pneusim_scenario::{Diagnostic, parse_scenario};
+use pneusim_scenario::parse_scenario;
 
-fn errors(text: &str) -> Vec<Diagnostic> {
-    match parse_scenario(text, "test") {
-        Ok(s) => panic!("expected an error for\n{text}\ngot {s:?}"),
-        Err(e) => e.diagnostics().to_vec(),
-    }
-}
+mod common;
+use common::errors;
 
 #[test]
 fn mechanics_keys_read_with_their_units() {

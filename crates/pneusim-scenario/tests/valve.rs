@@ -6,12 +6,8 @@ use pneusim_core::run::run;
 use pneusim_core::valve::ValveCommand;
 use pneusim_scenario::{Diagnostic, Problem, parse_scenario};
 
-fn errors(text: &str) -> Vec<Diagnostic> {
-    match parse_scenario(text, "test") {
-        Ok(s) => panic!("expected an error for\n{text}\ngot {s:?}"),
-        Err(e) => e.diagnostics().to_vec(),
-    }
-}
+mod common;
+use common::errors;
 
 #[track_caller]
 fn one_error(text: &str, key: &str, line: usize, parts: &[&str]) -> Diagnostic {
