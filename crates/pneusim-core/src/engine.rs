@@ -7,6 +7,7 @@ use pneusim_ode::{OdeSystem, Options, Rodas4, Stats, Tolerances, locate_root};
 use crate::error::Error;
 use crate::model::{Actuator, Layout, Mode, State};
 use crate::output::Segment;
+use crate::regime::Regimes;
 use crate::valve::Openings;
 
 /// Events are located in time to within this [s].
@@ -27,6 +28,8 @@ pub(crate) struct Phase<'a> {
     /// Which chambers are cushioned in this phase (model-reference.md §17.4); `openings` already
     /// include it, spool openings get it in `rhs`.
     pub cushion: crate::cushion::Active,
+    /// The branch of the flow law each valve path stays on in this phase ([`crate::regime`]).
+    pub regimes: Regimes,
 }
 
 impl Phase<'_> {
@@ -60,14 +63,26 @@ impl<const N: usize> OdeSystem<N> for Phase<'_> {
                 tube_p2: y[3],
                 ..State::default()
             };
-            let mut d = self.actuator.derivatives_sliding(&s, &self.openings, self.mode, self.direction);
+            let mut d = self.actuator.derivatives_sliding(
+                &s,
+                &self.openings,
+                &self.regimes,
+                self.mode,
+                self.direction,
+            );
             self.add_table_force(t, &mut d);
             let d4 = [d.x, d.v, d.p1, d.p2];
             return std::array::from_fn(|i| d4[i]);
         }
         let s = layout.read(y, self.actuator.params.gas.temperature);
         if layout.is_basic() {
-            let mut d = self.actuator.derivatives_sliding(&s, &self.openings, self.mode, self.direction);
+            let mut d = self.actuator.derivatives_sliding(
+                &s,
+                &self.openings,
+                &self.regimes,
+                self.mode,
+                self.direction,
+            );
             self.add_table_force(t, &mut d);
             return layout.vector(&d);
         }
@@ -77,14 +92,15 @@ impl<const N: usize> OdeSystem<N> for Phase<'_> {
         } else {
             self.openings
         };
-        let mut d = self.actuator.derivatives_sliding(&s, &openings, self.mode, self.direction);
+        let mut d =
+            self.actuator.derivatives_sliding(&s, &openings, &self.regimes, self.mode, self.direction);
         if layout.spool {
             (d.spool, d.spool_rate) =
                 self.actuator.spool.derivatives(s.spool, s.spool_rate, self.spool_command);
         }
         if let Some(tube) = &self.actuator.tube {
             // The tube nodes between valve and chambers (crate::tube).
-            (d.tube_p1, d.tube_p2) = tube.node_derivatives(self.actuator, &s, &openings);
+            (d.tube_p1, d.tube_p2) = tube.node_derivatives(self.actuator, &s, &openings, &self.regimes);
         }
         if layout.bristle && self.mode == Mode::Free {
             // LuGre friction with the bristle state (crate::lugre); at a stop v = 0, dz/dt = 0.
@@ -115,7 +131,7 @@ impl<const N: usize> OdeSystem<N> for Phase<'_> {
             let temperature = self.actuator.params.gas.temperature;
             let basic = Layout::MECHANICAL;
             let (s, fs) = (basic.read(y, temperature), basic.read(f, temperature));
-            let mut j4 = self.actuator.jacobian(&s, &self.openings, self.mode, &fs);
+            let mut j4 = self.actuator.jacobian_in(&s, &self.openings, &self.regimes, self.mode, &fs);
             if self.mode == Mode::Free && self.actuator.sticks() {
                 // Friction slope of this sliding phase's direction (model-reference.md §15.3).
                 j4[1][1] =
@@ -163,6 +179,12 @@ pub(crate) enum Event {
     /// The piston crosses a cushion boundary (model-reference.md §17.4): root `index` of
     /// [`crate::cushion::Cushion::roots`] (0 enter 1, 1 leave 1, 2 enter 2, 3 leave 2).
     Cushion(usize),
+    /// Valve path `path` (the order of [`Regimes`]) leaves its branch of the flow law toward
+    /// larger (`up`) or smaller pressure ratio p_down/p_up ([`crate::regime`]).
+    Regime {
+        path: usize,
+        up: bool,
+    },
     Watch(usize),
 }
 
@@ -301,6 +323,28 @@ where
                     consider(r0[k], r1[k], Event::Cushion(k), &|y| cushion.roots(y[0])[k], false);
                 }
             }
+        }
+        // Branch switches of the valve paths that are open (with valve dynamics, of all four,
+        // since their openings change within the step).
+        let bounds = phase.actuator.flow_boundaries();
+        let openings = [
+            phase.openings.supply_1,
+            phase.openings.exhaust_1,
+            phase.openings.supply_2,
+            phase.openings.exhaust_2,
+        ];
+        let paths = |y: &[f64; N]| {
+            let s = layout.read(y, temperature);
+            let (n1, n2) = phase.actuator.port_pressures(&s);
+            phase.actuator.path_pressures(n1, n2)
+        };
+        let (paths0, paths1) = (paths(&y0), paths(&y1));
+        for k in (0..4).filter(|&k| layout.has_spool() || openings[k] != 0.0) {
+            let regime = phase.regimes[k];
+            let exits = |(p_up, p_down): (f64, f64)| regime.exits(p_up, p_down, bounds);
+            let (e0, e1) = (exits(paths0[k]), exits(paths1[k]));
+            consider(e0.0, e1.0, Event::Regime { path: k, up: true }, &|y| exits(paths(y)[k]).0, false);
+            consider(e0.1, e1.1, Event::Regime { path: k, up: false }, &|y| exits(paths(y)[k]).1, false);
         }
         if layout.has_spool() {
             // Spool end stops: s rises to +1, or falls to −1 (crate::spool).

@@ -15,6 +15,8 @@
 //! ρ0 = 1.185 kg/m³ and T0 = 293.15 K. As for the orifice law, the laminar branch removes the
 //! infinite slope of the subsonic branch at r → 1 (ISO 6358-3 uses the same device).
 
+use crate::regime::{Boundaries, Regime};
+
 /// Density of the ISO 8778 reference atmosphere, ρ0 [kg/m³].
 pub const REFERENCE_DENSITY: f64 = 1.185;
 /// Temperature of the ISO 8778 reference atmosphere, T0 [K].
@@ -68,11 +70,31 @@ impl Iso6358Law {
         }
     }
 
+    /// The ratios b and r_lam where the law changes branch.
+    #[inline]
+    pub fn boundaries(&self) -> Boundaries {
+        Boundaries { critical: self.critical_ratio, laminar: self.laminar_ratio }
+    }
+
     /// Signed mass flow from node u to node d [kg/s] with opening fraction `opening`,
     /// pressures `p_up`, `p_down` [Pa] and the upstream temperature of the actual flow
     /// direction `temperature` [K].
     #[inline]
     pub fn mass_flow(&self, p_up: f64, p_down: f64, opening: f64, temperature: f64) -> f64 {
+        self.mass_flow_in(Regime::of(p_up, p_down, self.boundaries()), p_up, p_down, opening, temperature)
+    }
+
+    /// [`Iso6358Law::mass_flow`] on the branch `regime`, continued analytically beyond it
+    /// ([`crate::regime`]).
+    #[inline]
+    pub fn mass_flow_in(
+        &self,
+        regime: Regime,
+        p_up: f64,
+        p_down: f64,
+        opening: f64,
+        temperature: f64,
+    ) -> f64 {
         if opening == 0.0 {
             return 0.0;
         }
@@ -80,10 +102,12 @@ impl Iso6358Law {
             * self.sonic_conductance
             * REFERENCE_DENSITY
             * (REFERENCE_TEMPERATURE / temperature).sqrt();
-        if p_up >= p_down {
-            c * p_up * self.flow_function(p_down / p_up)
-        } else {
-            -c * p_down * self.flow_function(p_up / p_down)
+        match regime {
+            Regime::ForwardChoked => c * p_up,
+            Regime::ForwardSubsonic => c * p_up * self.subsonic(p_down / p_up),
+            Regime::Laminar => c * self.laminar_slope * (p_up - p_down),
+            Regime::ReverseSubsonic => -c * p_down * self.subsonic(p_up / p_down),
+            Regime::ReverseChoked => -c * p_down,
         }
     }
 }

@@ -25,6 +25,7 @@ pub mod orifice;
 pub mod output;
 pub mod parameters;
 pub mod params;
+pub mod regime;
 pub mod run;
 pub mod simulation;
 pub mod spool;

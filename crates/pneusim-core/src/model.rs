@@ -9,6 +9,7 @@
 use crate::iso6358::Iso6358Law;
 use crate::orifice::OrificeLaw;
 use crate::params::{ActuatorParams, FlowModel, FrictionModel, ThermodynamicModel};
+use crate::regime::{Boundaries, Regime, Regimes};
 use crate::valve::Openings;
 
 pub use crate::state::{Layout, Mode, State};
@@ -46,14 +47,36 @@ impl FlowLaw {
     /// upstream temperature `temperature` [K].
     #[inline]
     pub fn mass_flow(&self, p_up: f64, p_down: f64, opening: f64, temperature: f64) -> f64 {
+        self.mass_flow_in(Regime::of(p_up, p_down, self.boundaries()), p_up, p_down, opening, temperature)
+    }
+
+    /// [`FlowLaw::mass_flow`] on the branch `regime`, continued beyond it ([`crate::regime`]).
+    #[inline]
+    pub fn mass_flow_in(
+        &self,
+        regime: Regime,
+        p_up: f64,
+        p_down: f64,
+        opening: f64,
+        temperature: f64,
+    ) -> f64 {
         if opening == 0.0 {
             return 0.0;
         }
         match self {
             FlowLaw::Orifice { law, max_area } => {
-                law.mass_flow(p_up, p_down, opening * max_area, temperature)
+                law.mass_flow_in(regime, p_up, p_down, opening * max_area, temperature)
             }
-            FlowLaw::Iso6358(law) => law.mass_flow(p_up, p_down, opening, temperature),
+            FlowLaw::Iso6358(law) => law.mass_flow_in(regime, p_up, p_down, opening, temperature),
+        }
+    }
+
+    /// The ratios b and r_lam where the law changes branch.
+    #[inline]
+    pub fn boundaries(&self) -> Boundaries {
+        match self {
+            FlowLaw::Orifice { law, .. } => law.boundaries(),
+            FlowLaw::Iso6358(law) => law.boundaries(),
         }
     }
 }
@@ -293,9 +316,18 @@ impl Actuator {
     /// dy/dt as [`Actuator::derivatives`], with the friction of a sliding phase in direction
     /// `direction` ([`Actuator::friction_sliding`]). Identical to `derivatives` for the smooth
     /// friction law.
+    ///
+    /// The valve paths are evaluated on the branches `regimes` ([`crate::regime`]).
     #[inline]
-    pub fn derivatives_sliding(&self, s: &State, o: &Openings, mode: Mode, direction: f64) -> State {
-        let mut d = self.derivatives(s, o, mode);
+    pub fn derivatives_sliding(
+        &self,
+        s: &State,
+        o: &Openings,
+        regimes: &Regimes,
+        mode: Mode,
+        direction: f64,
+    ) -> State {
+        let mut d = self.derivatives_in(s, o, regimes, mode);
         if mode == Mode::Free && self.sticks() {
             d.v = (self.net_force(s) - self.friction_sliding(s.v, direction)) / self.params.load.mass;
         }
@@ -314,21 +346,71 @@ impl Actuator {
     /// piston. All at the gas temperature T (isothermal and polytropic levels).
     #[inline]
     pub fn inflows(&self, p1: f64, p2: f64, o: &Openings) -> (ChamberInflows, ChamberInflows) {
+        let regimes = self.regimes_at(p1, p2);
+        self.inflows_in(p1, p2, o, &regimes)
+    }
+
+    /// [`Actuator::inflows`] with the valve paths on the branches `regimes`.
+    #[inline]
+    pub fn inflows_in(
+        &self,
+        p1: f64,
+        p2: f64,
+        o: &Openings,
+        regimes: &Regimes,
+    ) -> (ChamberInflows, ChamberInflows) {
         let t = self.params.gas.temperature;
         let (ps, pa) = (self.params.sources.supply_pressure, self.params.sources.exhaust_pressure);
         let g = self.leakage(p1, p2);
+        let q = |k: usize, p_up: f64, p_down: f64, opening: f64| {
+            self.flow.mass_flow_in(regimes[k], p_up, p_down, opening, t)
+        };
         (
             ChamberInflows {
-                supply: self.flow.mass_flow(ps, p1, o.supply_1, t),
-                exhaust: -self.flow.mass_flow(p1, pa, o.exhaust_1, t),
+                supply: q(0, ps, p1, o.supply_1),
+                exhaust: -q(1, p1, pa, o.exhaust_1),
                 leakage: -g,
             },
             ChamberInflows {
-                supply: self.flow.mass_flow(ps, p2, o.supply_2, t),
-                exhaust: -self.flow.mass_flow(p2, pa, o.exhaust_2, t),
+                supply: q(2, ps, p2, o.supply_2),
+                exhaust: -q(3, p2, pa, o.exhaust_2),
                 leakage: g,
             },
         )
+    }
+
+    /// (p_up, p_down) of the four valve paths (supply → 1, 1 → exhaust, supply → 2,
+    /// 2 → exhaust) when the valve ports see the pressures `n1`, `n2` (the chambers', or the
+    /// tube nodes' with tubes).
+    #[inline]
+    pub fn path_pressures(&self, n1: f64, n2: f64) -> [(f64, f64); 4] {
+        let (ps, pa) = (self.params.sources.supply_pressure, self.params.sources.exhaust_pressure);
+        [(ps, n1), (n1, pa), (ps, n2), (n2, pa)]
+    }
+
+    /// The pressures the valve ports see in state `s`: the chambers', or the tube nodes'.
+    #[inline]
+    pub fn port_pressures(&self, s: &State) -> (f64, f64) {
+        if self.tube.is_some() { (s.tube_p1, s.tube_p2) } else { (s.p1, s.p2) }
+    }
+
+    /// The branches ([`crate::regime`]) of the four valve paths in state `s`.
+    pub fn regimes(&self, s: &State) -> Regimes {
+        let (n1, n2) = self.port_pressures(s);
+        self.regimes_at(n1, n2)
+    }
+
+    /// The branches of the four valve paths when the ports see `n1`, `n2`.
+    #[inline]
+    fn regimes_at(&self, n1: f64, n2: f64) -> Regimes {
+        let bounds = self.flow.boundaries();
+        self.path_pressures(n1, n2).map(|(u, d)| Regime::of(u, d, bounds))
+    }
+
+    /// The ratios where the valve's flow law changes branch.
+    #[inline]
+    pub fn flow_boundaries(&self) -> Boundaries {
+        self.flow.boundaries()
     }
 
     /// Net mass flows into the chambers for valve openings `o` (MODEL.md §4):
@@ -351,6 +433,13 @@ impl Actuator {
     /// dp_i/dt = (R·T/V_i)·(α_in·ṁ_in,i − α_out·ṁ_out,i) − α_v·p_i·(dV_i/dt)/V_i.
     #[inline]
     pub fn derivatives(&self, s: &State, o: &Openings, mode: Mode) -> State {
+        self.derivatives_in(s, o, &self.regimes(s), mode)
+    }
+
+    /// [`Actuator::derivatives`] with the valve paths on the branches `regimes`
+    /// ([`crate::regime`]).
+    #[inline]
+    pub fn derivatives_in(&self, s: &State, o: &Openings, regimes: &Regimes, mode: Mode) -> State {
         let (v1, v2) = self.volumes(s.x);
         let (dx, dv, v) = match mode {
             Mode::Free => {
@@ -363,12 +452,12 @@ impl Actuator {
         let (av1, av2) = (self.area_1 * v, self.area_2 * v);
         let (dp1, dp2) = match self.params.thermodynamics.model {
             ThermodynamicModel::Isothermal => {
-                let (in1, in2) = self.chamber_inflows(s, o);
+                let (in1, in2) = self.chamber_inflows(s, o, regimes);
                 ((self.rt * in1.net() - s.p1 * av1) / v1, (self.rt * in2.net() + s.p2 * av2) / v2)
             }
             ThermodynamicModel::Polytropic => {
                 let th = &self.params.thermodynamics;
-                let (in1, in2) = self.chamber_inflows(s, o);
+                let (in1, in2) = self.chamber_inflows(s, o, regimes);
                 let net = |f: &ChamberInflows| {
                     let (i, out) = f.split();
                     th.alpha_in * i - th.alpha_out * out
@@ -379,7 +468,7 @@ impl Actuator {
                 )
             }
             ThermodynamicModel::Energy => {
-                let (c1, c2) = self.energy_balances(s, o, v1, v2, av1, av2);
+                let (c1, c2) = self.energy_balances(s, o, regimes, v1, v2, av1, av2);
                 return State {
                     x: dx,
                     v: dv,
@@ -399,9 +488,14 @@ impl Actuator {
     /// The signed flows into each chamber: from the valve ([`Actuator::inflows`]) or, with
     /// tubes, from the tube nodes ([`crate::tube::Tube::chamber_inflows`]).
     #[inline]
-    fn chamber_inflows(&self, s: &State, o: &Openings) -> (ChamberInflows, ChamberInflows) {
+    fn chamber_inflows(
+        &self,
+        s: &State,
+        o: &Openings,
+        regimes: &Regimes,
+    ) -> (ChamberInflows, ChamberInflows) {
         match &self.tube {
-            None => self.inflows(s.p1, s.p2, o),
+            None => self.inflows_in(s.p1, s.p2, o, regimes),
             Some(tube) => tube.chamber_inflows(self, s),
         }
     }
@@ -419,10 +513,12 @@ impl Actuator {
     /// T_up is the gas temperature T for flow from the supply or the atmosphere, T_i for flow
     /// out of chamber i, and the other chamber's temperature for leakage coming in; the flow
     /// laws use √T_up of the actual direction and the leakage law μ·R·T_up.
+    #[allow(clippy::too_many_arguments)]
     fn energy_balances(
         &self,
         s: &State,
         o: &Openings,
+        regimes: &Regimes,
         v1: f64,
         v2: f64,
         av1: f64,
@@ -433,14 +529,14 @@ impl Actuator {
         let th = &self.params.thermodynamics;
         let (ps, pa) = (self.params.sources.supply_pressure, self.params.sources.exhaust_pressure);
         // Signed flow u → d with the upstream temperature of its actual direction.
-        let q = |pu: f64, pd: f64, open: f64, tu: f64, td: f64| {
+        let q = |k: usize, pu: f64, pd: f64, open: f64, tu: f64, td: f64| {
             let t_up = if pu >= pd { tu } else { td };
-            (self.flow.mass_flow(pu, pd, open, t_up), t_up)
+            (self.flow.mass_flow_in(regimes[k], pu, pd, open, t_up), t_up)
         };
-        let (qs1, ts1) = q(ps, s.p1, o.supply_1, t, s.t1);
-        let (qe1, te1) = q(s.p1, pa, o.exhaust_1, s.t1, t);
-        let (qs2, ts2) = q(ps, s.p2, o.supply_2, t, s.t2);
-        let (qe2, te2) = q(s.p2, pa, o.exhaust_2, s.t2, t);
+        let (qs1, ts1) = q(0, ps, s.p1, o.supply_1, t, s.t1);
+        let (qe1, te1) = q(1, s.p1, pa, o.exhaust_1, s.t1, t);
+        let (qs2, ts2) = q(2, ps, s.p2, o.supply_2, t, s.t2);
+        let (qe2, te2) = q(3, s.p2, pa, o.exhaust_2, s.t2, t);
         let tg = if s.p1 >= s.p2 { s.t1 } else { s.t2 };
         let g = self.leakage(s.p1, s.p2) * t / tg;
         let cyl = &self.params.cylinder;
@@ -492,18 +588,35 @@ impl Actuator {
     /// Only for the isothermal level with the orifice law ([`Actuator::has_analytic_jacobian`]);
     /// NaN otherwise.
     pub fn jacobian(&self, s: &State, o: &Openings, mode: Mode, f: &State) -> [[f64; 4]; 4] {
+        self.jacobian_in(s, o, &self.regimes(s), mode, f)
+    }
+
+    /// [`Actuator::jacobian`] with the valve paths on the branches `regimes`
+    /// ([`crate::regime`]).
+    pub fn jacobian_in(
+        &self,
+        s: &State,
+        o: &Openings,
+        regimes: &Regimes,
+        mode: Mode,
+        f: &State,
+    ) -> [[f64; 4]; 4] {
         let FlowLaw::Orifice { law, max_area } = &self.flow else {
             return [[f64::NAN; 4]; 4];
         };
         let t = self.params.gas.temperature;
         let (ps, pa) = (self.params.sources.supply_pressure, self.params.sources.exhaust_pressure);
-        let q = |pu, pd, s: f64| {
-            if s == 0.0 { (0.0, 0.0, 0.0) } else { law.mass_flow_with_partials(pu, pd, s * max_area, t) }
+        let q = |k: usize, pu, pd, s: f64| {
+            if s == 0.0 {
+                (0.0, 0.0, 0.0)
+            } else {
+                law.mass_flow_with_partials_in(regimes[k], pu, pd, s * max_area, t)
+            }
         };
-        let (_, _, ds1) = q(ps, s.p1, o.supply_1);
-        let (_, de1, _) = q(s.p1, pa, o.exhaust_1);
-        let (_, _, ds2) = q(ps, s.p2, o.supply_2);
-        let (_, de2, _) = q(s.p2, pa, o.exhaust_2);
+        let (_, _, ds1) = q(0, ps, s.p1, o.supply_1);
+        let (_, de1, _) = q(1, s.p1, pa, o.exhaust_1);
+        let (_, _, ds2) = q(2, ps, s.p2, o.supply_2);
+        let (_, de2, _) = q(3, s.p2, pa, o.exhaust_2);
         let (g1, g2) = (2.0 * self.leakage_coefficient * s.p1, -2.0 * self.leakage_coefficient * s.p2);
         // ṁ1 = q_s1 − q_e1 − G,  ṁ2 = q_s2 − q_e2 + G
         let dm1 = (ds1 - de1 - g1, -g2);

@@ -20,6 +20,7 @@
 
 use crate::gas::FlowConstants;
 use crate::params::Gas;
+use crate::regime::{Boundaries, Regime};
 
 /// The orifice law of one gas and one discharge coefficient, with its branch constants.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -60,45 +61,54 @@ impl OrificeLaw {
         }
     }
 
+    /// The ratios b and r_lam where the law changes branch.
+    #[inline]
+    pub fn boundaries(&self) -> Boundaries {
+        Boundaries { critical: self.constants.critical_ratio, laminar: self.laminar_ratio }
+    }
+
     /// Signed mass flow from node u to node d [kg/s] through geometric area `area` [m²],
     /// node pressures `p_up`, `p_down` [Pa], upstream gas temperature `temperature` [K] of the
     /// actual flow direction. Positive when p_up > p_down.
     #[inline]
     pub fn mass_flow(&self, p_up: f64, p_down: f64, area: f64, temperature: f64) -> f64 {
+        self.mass_flow_in(Regime::of(p_up, p_down, self.boundaries()), p_up, p_down, area, temperature)
+    }
+
+    /// [`OrificeLaw::mass_flow`] on the branch `regime`, continued analytically beyond it
+    /// ([`crate::regime`]): the same value wherever `regime` is the branch of the pressures.
+    #[inline]
+    pub fn mass_flow_in(&self, regime: Regime, p_up: f64, p_down: f64, area: f64, temperature: f64) -> f64 {
         if area == 0.0 {
             return 0.0;
         }
         let c = self.discharge_coefficient * area / temperature.sqrt();
-        if p_up >= p_down {
-            c * p_up * self.flow_function(p_down / p_up)
-        } else {
-            -c * p_down * self.flow_function(p_up / p_down)
+        let k = &self.constants;
+        match regime {
+            Regime::ForwardChoked => c * p_up * k.choked,
+            Regime::ForwardSubsonic => c * p_up * subsonic(k, p_down / p_up),
+            // p_high·k_lam·(1 − p_low/p_high) = k_lam·(p_high − p_low), one line through 0.
+            Regime::Laminar => c * self.laminar_slope * (p_up - p_down),
+            Regime::ReverseSubsonic => -c * p_down * subsonic(k, p_up / p_down),
+            Regime::ReverseChoked => -c * p_down * k.choked,
         }
     }
 }
 
 impl OrificeLaw {
-    /// Cm(r) and its derivative dCm/dr.
+    /// Cm(r) and its derivative dCm/dr on the subsonic branch.
     ///
     /// ```text
-    /// dCm/dr = 0                                              (choked)
-    ///        = C2 · ((2/γ)·s²/r − ((γ+1)/γ)·s) / (2·√(s² − r·s)),  s = r^(1/γ)   (subsonic)
-    ///        = −Cm(r_lam)/(1 − r_lam)                          (laminar)
+    /// dCm/dr = C2 · ((2/γ)·s²/r − ((γ+1)/γ)·s) / (2·√(s² − r·s)),  s = r^(1/γ)
     /// ```
     #[inline]
-    pub fn flow_function_and_slope(&self, r: f64) -> (f64, f64) {
+    fn subsonic_and_slope(&self, r: f64) -> (f64, f64) {
         let k = &self.constants;
-        if r <= k.critical_ratio {
-            (k.choked, 0.0)
-        } else if r <= self.laminar_ratio {
-            let s = (k.inv_gamma * r.ln()).exp();
-            let root = (s * s - r * s).max(1e-300).sqrt();
-            let g = k.inv_gamma;
-            let slope = k.subsonic * (2.0 * g * s * s / r - (1.0 + g) * s) / (2.0 * root);
-            (k.subsonic * root, slope)
-        } else {
-            (self.laminar_slope * (1.0 - r), -self.laminar_slope)
-        }
+        let s = (k.inv_gamma * r.ln()).exp();
+        let root = (s * s - r * s).max(1e-300).sqrt();
+        let g = k.inv_gamma;
+        let slope = k.subsonic * (2.0 * g * s * s / r - (1.0 + g) * s) / (2.0 * root);
+        (k.subsonic * root, slope)
     }
 
     /// Signed mass flow (as [`OrificeLaw::mass_flow`]) and its partial derivatives
@@ -112,18 +122,43 @@ impl OrificeLaw {
         area: f64,
         temperature: f64,
     ) -> (f64, f64, f64) {
+        let regime = Regime::of(p_up, p_down, self.boundaries());
+        self.mass_flow_with_partials_in(regime, p_up, p_down, area, temperature)
+    }
+
+    /// [`OrificeLaw::mass_flow_with_partials`] on the branch `regime` (as
+    /// [`OrificeLaw::mass_flow_in`]).
+    #[inline]
+    pub fn mass_flow_with_partials_in(
+        &self,
+        regime: Regime,
+        p_up: f64,
+        p_down: f64,
+        area: f64,
+        temperature: f64,
+    ) -> (f64, f64, f64) {
         if area == 0.0 {
             return (0.0, 0.0, 0.0);
         }
         let c = self.discharge_coefficient * area / temperature.sqrt();
-        if p_up >= p_down {
-            let r = p_down / p_up;
-            let (cm, d) = self.flow_function_and_slope(r);
-            (c * p_up * cm, c * (cm - r * d), c * d)
-        } else {
-            let r = p_up / p_down;
-            let (cm, d) = self.flow_function_and_slope(r);
-            (-c * p_down * cm, -c * d, -c * (cm - r * d))
+        let choked = self.constants.choked;
+        match regime {
+            Regime::ForwardChoked => (c * p_up * choked, c * choked, 0.0),
+            Regime::ForwardSubsonic => {
+                let r = p_down / p_up;
+                let (cm, d) = self.subsonic_and_slope(r);
+                (c * p_up * cm, c * (cm - r * d), c * d)
+            }
+            Regime::Laminar => {
+                let k = c * self.laminar_slope;
+                (k * (p_up - p_down), k, -k)
+            }
+            Regime::ReverseSubsonic => {
+                let r = p_up / p_down;
+                let (cm, d) = self.subsonic_and_slope(r);
+                (-c * p_down * cm, -c * d, -c * (cm - r * d))
+            }
+            Regime::ReverseChoked => (-c * p_down * choked, 0.0, -c * choked),
         }
     }
 }

@@ -146,14 +146,42 @@ impl Segment {
                     // The interpolant as a cubic in θ, evaluated by Horner's rule:
                     // (1−θ)y0 + θ[y1 + (1−θ)(q1 + θq2)] = y0 + θ(y1 − y0 + q1) + θ²(q2 − q1) − θ³q2
                     let (y0, y1, q1, q2) = (self.y0[i], self.y1[i], self.q1[i], self.q2[i]);
-                    let (c1, c2, c3) = (y1 - y0 + q1, q2 - q1, -q2);
-                    column.extend((0..n).map(|j| {
-                        // (i64 → f64 is one instruction; usize → f64 is several)
-                        let th = a + (j as i64) as f64 * b;
-                        y0 + th * (c1 + th * (c2 + th * c3))
-                    }));
+                    append_cubic(column, n, a, b, [y0, y1 - y0 + q1, q2 - q1, -q2]);
                 }
             }
         }
     }
+}
+
+/// Appends c0 + θ·(c1 + θ·(c2 + θ·c3)) at θ_j = a + j·b, j = 0 … n − 1, to `column`.
+///
+/// This fills most of a run's output and is written so that it vectorises: the index is an
+/// i32 (packed i32 → f64 conversion exists on every x86-64, unlike i64 or u64; one step
+/// holds far fewer than 2³¹ output instants). On x86-64 processors with AVX2 the same code
+/// is compiled a second time for four lanes instead of two; it uses no fused multiply-add,
+/// so both versions give the same numbers bit for bit.
+#[inline]
+fn append_cubic(column: &mut Vec<f64>, n: usize, a: f64, b: f64, c: [f64; 4]) {
+    let n = i32::try_from(n).expect("fewer than 2^31 output instants in one step");
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the processor supports AVX2, checked just above.
+        unsafe { append_cubic_avx2(column, n, a, b, c) };
+        return;
+    }
+    append_cubic_lanes(column, n, a, b, c);
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn append_cubic_avx2(column: &mut Vec<f64>, n: i32, a: f64, b: f64, c: [f64; 4]) {
+    append_cubic_lanes(column, n, a, b, c);
+}
+
+#[inline(always)]
+fn append_cubic_lanes(column: &mut Vec<f64>, n: i32, a: f64, b: f64, c: [f64; 4]) {
+    column.extend((0..n).map(|j| {
+        let th = a + f64::from(j) * b;
+        c[0] + th * (c[1] + th * (c[2] + th * c[3]))
+    }));
 }

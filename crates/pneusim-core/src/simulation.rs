@@ -32,6 +32,7 @@ use crate::error::Error;
 use crate::model::{Actuator, Mode, State};
 pub use crate::output::{OutputGrid, Segment};
 use crate::params::{ActuatorParams, Initial, SimulationSettings};
+use crate::regime::Regimes;
 use crate::valve::{Openings, ValveCommand};
 
 /// Why [`Simulation::integrate`] returned.
@@ -54,6 +55,8 @@ pub struct Statistics {
     pub rhs_evaluations: usize,
     /// End-stop impacts and releases.
     pub mode_changes: usize,
+    /// Switches of a valve path between the branches of its flow law ([`crate::regime`]).
+    pub regime_switches: usize,
 }
 
 /// A running simulation of one actuator: the stepping API.
@@ -75,6 +78,7 @@ pub struct Simulation {
     openings: Openings,
     mode: Mode,
     mode_changes: usize,
+    regime_switches: usize,
     /// Sliding direction d = ±1 of the current free phase (Stribeck friction, model-reference.md §15.3).
     direction: f64,
     /// Position x at which the piston is held in [`Mode::Stuck`] [m].
@@ -83,6 +87,8 @@ pub struct Simulation {
     spool_command: f64,
     /// Which chambers are cushioned now (model-reference.md §17.4).
     cushion: crate::cushion::Active,
+    /// The branch of the flow law each valve path is on ([`crate::regime`]).
+    regimes: Regimes,
 }
 
 impl Simulation {
@@ -122,17 +128,27 @@ impl Simulation {
         let engine = new_engine(layout, &state, &actuator, settings.rtol, settings.atol, opts);
         let (direction, stuck_position) = (actuator.slide_direction(&state, 0.0), state.x);
         let cushion = actuator.cushion.active_at(state.x);
+        let regimes = actuator.regimes(&state);
         Ok(Simulation {
             actuator,
             engine,
             openings: Openings::CLOSED,
             mode,
             mode_changes: 0,
+            regime_switches: 0,
             direction,
             stuck_position,
             spool_command: 0.0,
             cushion,
+            regimes,
         })
+    }
+
+    /// Restarts the solver at `(t, s)`, with each valve path on the branch of the flow law
+    /// its pressures are on.
+    fn restart(&mut self, t: f64, s: &State) {
+        self.regimes = self.actuator.regimes(s);
+        self.engine.restart(t, s);
     }
 
     /// Current time [s].
@@ -173,7 +189,7 @@ impl Simulation {
         self.mode = mode;
         (self.direction, self.stuck_position) = (self.actuator.slide_direction(&state, t), state.x);
         self.cushion = self.actuator.cushion.active_at(state.x);
-        self.engine.restart(t, &state);
+        self.restart(t, &state);
         Ok(())
     }
 
@@ -200,7 +216,7 @@ impl Simulation {
             if u != self.spool_command {
                 self.spool_command = u;
                 let (t, y) = (self.time(), self.state());
-                self.engine.restart(t, &y);
+                self.restart(t, &y);
             }
             return Ok(());
         }
@@ -208,7 +224,7 @@ impl Simulation {
         if next != self.openings {
             self.openings = next;
             let (t, y) = (self.time(), self.state());
-            self.engine.restart(t, &y);
+            self.restart(t, &y);
         }
         Ok(())
     }
@@ -233,6 +249,7 @@ impl Simulation {
             rejected: s.rejected,
             rhs_evaluations: s.rhs_evals,
             mode_changes: self.mode_changes,
+            regime_switches: self.regime_switches,
         }
     }
 
@@ -263,6 +280,7 @@ impl Simulation {
                 direction: self.direction,
                 spool_command: self.spool_command,
                 cushion: self.cushion,
+                regimes: self.regimes,
             };
             // Steps end at the force table's breakpoints, so each one sees a smooth
             // right-hand side (model-reference.md §17.3); t_end without a table.
@@ -288,7 +306,7 @@ impl Simulation {
             let ye = self.engine.interpolate(te, temperature);
             match event {
                 Event::Watch(index) => {
-                    self.engine.restart(te, &ye);
+                    self.restart(te, &ye);
                     return Ok(Stop::Watch { index });
                 }
                 Event::LeftStop | Event::RightStop => {
@@ -301,11 +319,11 @@ impl Simulation {
                         // Elastic impact (model-reference.md §15.1): v → −e·v, free again at once.
                         self.mode = Mode::Free;
                         self.direction = rebound.signum();
-                        self.engine.restart(te, &State { v: rebound, ..pinned });
+                        self.restart(te, &State { v: rebound, ..pinned });
                     } else {
                         self.mode = if self.actuator.releases(&pinned, mode, te) { Mode::Free } else { mode };
                         self.direction = if mode == Mode::AtLeftStop { 1.0 } else { -1.0 };
-                        self.engine.restart(te, &pinned);
+                        self.restart(te, &pinned);
                     }
                 }
                 Event::Release => {
@@ -316,7 +334,7 @@ impl Simulation {
                     };
                     self.direction = self.actuator.slide_direction(&State { v: 0.0, ..released }, te);
                     self.mode = Mode::Free;
-                    self.engine.restart(te, &released);
+                    self.restart(te, &released);
                 }
                 Event::Cushion(k) => {
                     // A cushion boundary: the throttle switches on (k even) or off (crate::cushion).
@@ -326,12 +344,20 @@ impl Simulation {
                     } else {
                         self.cushion.1 = on;
                     }
+                    self.restart(te, &ye);
+                }
+                Event::Regime { path, up } => {
+                    // A valve path crosses to the next branch of its flow law; the step so far
+                    // saw the smooth continuation of the old one (crate::regime).
                     self.engine.restart(te, &ye);
+                    self.regime_switches += 1;
+                    let r = self.regimes[path];
+                    self.regimes[path] = if up { r.up() } else { r.down() };
                 }
                 Event::SpoolStop => {
                     // The spool hits an end of its stroke: s = ±1, ṡ = 0 (crate::spool).
                     let spool = ye.spool.clamp(-1.0, 1.0).signum();
-                    self.engine.restart(te, &State { spool, spool_rate: 0.0, ..ye });
+                    self.restart(te, &State { spool, spool_rate: 0.0, ..ye });
                 }
                 Event::Stick => {
                     // v = 0 while sliding (model-reference.md §15.3): stuck if |F_net| ≤ F_S, else the
@@ -344,7 +370,7 @@ impl Simulation {
                         self.mode = Mode::Stuck;
                         self.stuck_position = at_rest.x;
                     }
-                    self.engine.restart(te, &at_rest);
+                    self.restart(te, &at_rest);
                 }
             }
         }

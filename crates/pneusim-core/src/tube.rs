@@ -42,6 +42,7 @@
 use crate::error::InvalidParameter;
 use crate::model::{Actuator, ChamberInflows};
 use crate::params::{ActuatorParams, Scenario, ThermodynamicModel};
+use crate::regime::Regimes;
 use crate::state::State;
 use crate::valve::Openings;
 
@@ -96,21 +97,21 @@ impl Tube {
     }
 
     /// Net valve flows into the tube nodes, ṁ_v,i = q(ps, p_t,i, a_s,i) − q(p_t,i, pa, a_e,i)
-    /// [kg/s].
+    /// [kg/s]. The valve paths are evaluated on the branches `regimes` ([`crate::regime`]).
     #[inline]
-    pub fn valve_flows(&self, a: &Actuator, s: &State, o: &Openings) -> (f64, f64) {
+    pub fn valve_flows(&self, a: &Actuator, s: &State, o: &Openings, regimes: &Regimes) -> (f64, f64) {
         let t = a.params.gas.temperature;
-        let (ps, pa) = (a.params.sources.supply_pressure, a.params.sources.exhaust_pressure);
-        let q = |p: f64, supply: f64, exhaust: f64| {
-            a.flow.mass_flow(ps, p, supply, t) - a.flow.mass_flow(p, pa, exhaust, t)
+        let [s1, e1, s2, e2] = a.path_pressures(s.tube_p1, s.tube_p2);
+        let q = |k: usize, (p_up, p_down): (f64, f64), opening: f64| {
+            a.flow.mass_flow_in(regimes[k], p_up, p_down, opening, t)
         };
-        (q(s.tube_p1, o.supply_1, o.exhaust_1), q(s.tube_p2, o.supply_2, o.exhaust_2))
+        (q(0, s1, o.supply_1) - q(1, e1, o.exhaust_1), q(2, s2, o.supply_2) - q(3, e2, o.exhaust_2))
     }
 
     /// (dp_t1/dt, dp_t2/dt) = (R·T/V_t)·(ṁ_v,i − ṁ_t,i) [Pa/s].
     #[inline]
-    pub fn node_derivatives(&self, a: &Actuator, s: &State, o: &Openings) -> (f64, f64) {
-        let (v1, v2) = self.valve_flows(a, s, o);
+    pub fn node_derivatives(&self, a: &Actuator, s: &State, o: &Openings, regimes: &Regimes) -> (f64, f64) {
+        let (v1, v2) = self.valve_flows(a, s, o, regimes);
         let k = self.rt / self.volume;
         (k * (v1 - self.mass_flow(s.tube_p1, s.p1)), k * (v2 - self.mass_flow(s.tube_p2, s.p2)))
     }

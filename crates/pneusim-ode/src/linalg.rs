@@ -76,6 +76,63 @@ impl<const N: usize> Lu<N> {
         }
         x
     }
+
+    /// The inverse `A⁻¹`, column by column from the `N` unit vectors (independent solves
+    /// that run side by side).
+    #[inline(always)]
+    pub(crate) fn inverse(&self) -> [[f64; N]; N] {
+        let mut inv = [[0.0; N]; N];
+        for j in 0..N {
+            let mut e = [0.0; N];
+            e[j] = 1.0;
+            let col = self.solve(&e);
+            for i in 0..N {
+                inv[i][j] = col[i];
+            }
+        }
+        inv
+    }
+}
+
+/// Solves `A x = b` for one matrix and many right-hand sides. For small `N` it holds `A⁻¹`,
+/// so that each solve is a matrix–vector product whose `N` dot products run side by side,
+/// instead of forward and back substitution, whose steps wait on each other: in a Rosenbrock
+/// step the solves lie on the critical path between one stage's right-hand side and the next.
+#[derive(Clone, Copy, Debug)]
+pub(crate) enum Factored<const N: usize> {
+    Inverse([[f64; N]; N]),
+    Lu(Lu<N>),
+}
+
+impl<const N: usize> Factored<N> {
+    /// Largest `N` that uses the explicit inverse.
+    const MAX_INVERSE: usize = 6;
+
+    /// Factor `a`; `None` if it is numerically singular (as [`Lu::factor`]).
+    #[inline(always)]
+    pub(crate) fn new(a: [[f64; N]; N]) -> Option<Self> {
+        let lu = Lu::factor(a)?;
+        Some(if N <= Self::MAX_INVERSE { Factored::Inverse(lu.inverse()) } else { Factored::Lu(lu) })
+    }
+
+    /// Solve `A x = b`.
+    #[inline(always)]
+    pub(crate) fn solve(&self, b: &[f64; N]) -> [f64; N] {
+        match self {
+            Factored::Inverse(inv) => {
+                let mut x = [0.0; N];
+                for i in 0..N {
+                    let mut s = 0.0;
+                    for j in 0..N {
+                        s += inv[i][j] * b[j];
+                    }
+                    x[i] = s;
+                }
+                x
+            }
+            Factored::Lu(lu) => lu.solve(b),
+        }
+    }
 }
 
 #[cfg(test)]
@@ -120,7 +177,47 @@ mod tests {
     }
 
     #[test]
+    fn inverse_solves_like_the_factors() {
+        let a = [[0.0, 2.0, 1.0, -1.0], [1.0, 1.0, 0.0, 3.0], [4.0, -2.0, 5.0, 0.5], [-1.0, 0.0, 2.0, 1.0]];
+        let b = [0.3, -1.0, 2.5, 7.0];
+        let lu = Lu::factor(a).expect("regular");
+        let (x_lu, x_inv) = (lu.solve(&b), Factored::new(a).expect("regular").solve(&b));
+        assert!(matches!(Factored::new(a), Some(Factored::Inverse(_))));
+        for i in 0..4 {
+            println!("x[{i}]: LU {} inverse {}", x_lu[i], x_inv[i]);
+            assert!((x_lu[i] - x_inv[i]).abs() < 1e-14 * x_lu[i].abs().max(1.0));
+        }
+        // A·A⁻¹ = I.
+        let inv = lu.inverse();
+        for i in 0..4 {
+            for j in 0..4 {
+                let p: f64 = (0..4).map(|k| a[i][k] * inv[k][j]).sum();
+                let want = if i == j { 1.0 } else { 0.0 };
+                assert!((p - want).abs() < 1e-14, "(A·A⁻¹)[{i}][{j}] = {p}");
+            }
+        }
+    }
+
+    #[test]
+    fn large_systems_keep_the_factors() {
+        let mut a = [[0.0; 8]; 8];
+        for (i, row) in a.iter_mut().enumerate() {
+            row[i] = 2.0 + i as f64;
+            row[(i + 1) % 8] = -1.0;
+        }
+        let b = [1.0; 8];
+        let f = Factored::new(a).expect("regular");
+        assert!(matches!(f, Factored::Lu(_)));
+        let x = f.solve(&b);
+        let r = matvec(&a, &x);
+        for i in 0..8 {
+            assert!((r[i] - b[i]).abs() < 1e-13, "residual {i}: {}", r[i] - b[i]);
+        }
+    }
+
+    #[test]
     fn detects_singular_and_nan() {
+        assert!(Factored::new([[1.0, 2.0], [2.0, 4.0]]).is_none());
         assert!(Lu::factor([[1.0, 2.0], [2.0, 4.0]]).is_none());
         assert!(Lu::factor([[f64::NAN, 0.0], [0.0, 1.0]]).is_none());
         assert!(Lu::factor([[0.0; 3]; 3]).is_none());

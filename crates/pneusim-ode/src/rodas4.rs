@@ -37,7 +37,7 @@
 
 #![allow(clippy::needless_range_loop)] // index loops over stage vectors read best
 
-use crate::linalg::Lu;
+use crate::linalg::Factored;
 use crate::{OdeError, OdeSystem};
 
 /// RODAS4 coefficients (`rodas.f`, `METH = 1`; see module docs for the source).
@@ -463,7 +463,7 @@ impl<const N: usize> Rodas4<N> {
             w[i][i] += fac;
         }
         self.stats.lu_decompositions += 1;
-        let lu = Lu::factor(w).ok_or(Failure::Singular)?;
+        let lu = Factored::new(w).ok_or(Failure::Singular)?;
         let ih = 1.0 / h;
         let mut b = *f0;
         let mut u = [0.0; N];
