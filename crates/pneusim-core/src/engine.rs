@@ -37,9 +37,15 @@ impl Phase<'_> {
     /// nothing without a table).
     #[inline]
     fn add_table_force(&self, t: f64, d: &mut State) {
+        self.add_table_force_to(t, &mut d.v);
+    }
+
+    /// Adds −F_tab(t)/M to `dv` (dv/dt) of a free piston.
+    #[inline]
+    fn add_table_force_to(&self, t: f64, dv: &mut f64) {
         let load = &self.actuator.params.load;
         if self.mode == Mode::Free && !load.force_table.is_empty() {
-            d.v -= load.force_table.value(t) / load.mass;
+            *dv -= load.force_table.value(t) / load.mass;
         }
     }
 }
@@ -48,9 +54,22 @@ impl<const N: usize> OdeSystem<N> for Phase<'_> {
     #[inline]
     fn rhs(&self, t: f64, y: &[f64; N]) -> [f64; N] {
         let layout = self.actuator.layout();
+        if N == 4 && self.actuator.has_analytic_jacobian() {
+            // The paper's model on its four states (crate::isothermal): the hot path.
+            let y4 = std::array::from_fn(|i| y[i]);
+            let mut d = self.actuator.paper_derivatives(
+                &y4,
+                &self.openings,
+                &self.regimes,
+                self.mode,
+                self.direction,
+            );
+            self.add_table_force_to(t, &mut d[1]);
+            return std::array::from_fn(|i| d[i]);
+        }
         if N == 4 {
             // The paper's layout (x, v, p1, p2), the only one with four states: read and
-            // written directly, this is the hot path of the default model.
+            // written directly.
             let temperature = self.actuator.params.gas.temperature;
             let s = State {
                 x: y[0],
@@ -128,20 +147,36 @@ impl<const N: usize> OdeSystem<N> for Phase<'_> {
     #[inline]
     fn jacobian(&self, t: f64, y: &[f64; N], f: &[f64; N]) -> [[f64; N]; N] {
         if N == 4 && self.actuator.has_analytic_jacobian() {
-            let temperature = self.actuator.params.gas.temperature;
-            let basic = Layout::MECHANICAL;
-            let (s, fs) = (basic.read(y, temperature), basic.read(f, temperature));
-            let mut j4 = self.actuator.jacobian_in(&s, &self.openings, &self.regimes, self.mode, &fs);
-            if self.mode == Mode::Free && self.actuator.sticks() {
-                // Friction slope of this sliding phase's direction (model-reference.md §15.3).
-                j4[1][1] =
-                    -self.actuator.friction_slope(s.v, self.direction) / self.actuator.params.load.mass;
-            }
-            std::array::from_fn(|i| std::array::from_fn(|j| j4[i][j]))
+            self.rhs_and_jacobian(t, y).1
         } else {
             let scales: [f64; N] = self.actuator.state_scales();
             pneusim_ode::finite_difference_jacobian_scaled(self, t, y, f, &scales.map(|s| 1e-6 * s))
         }
+    }
+
+    /// On the paper's model both from one evaluation of the flows (crate::isothermal); the
+    /// force table adds to dv/dt only and leaves ∂f/∂y unchanged.
+    #[inline]
+    fn rhs_and_jacobian(&self, t: f64, y: &[f64; N]) -> ([f64; N], [[f64; N]; N]) {
+        if N == 4 && self.actuator.has_analytic_jacobian() {
+            let y4 = std::array::from_fn(|i| y[i]);
+            let a = self.actuator;
+            let (mut d, j4) = a.paper_derivatives_and_jacobian(
+                &y4,
+                &self.openings,
+                &self.regimes,
+                self.mode,
+                self.direction,
+            );
+            self.add_table_force_to(t, &mut d[1]);
+            return (
+                std::array::from_fn(|i| d[i]),
+                std::array::from_fn(|i| std::array::from_fn(|j| j4[i][j])),
+            );
+        }
+        let f = self.rhs(t, y);
+        let j = self.jacobian(t, y, &f);
+        (f, j)
     }
 }
 

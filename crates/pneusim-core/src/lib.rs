@@ -18,6 +18,7 @@ pub mod force_table;
 pub mod friction;
 pub mod gas;
 pub mod iso6358;
+mod isothermal;
 pub mod load;
 pub mod lugre;
 pub mod model;

@@ -135,11 +135,16 @@ pub struct Actuator {
     /// Effective area of chamber 2, A2 [m²] (A − A_r with the rod on side 2, else A).
     pub area_2: f64,
     /// R·T [J/kg].
-    rt: f64,
+    pub(crate) rt: f64,
     /// h³·π·D / (24·μ·R·T·l_s), so that G = k·(p1² − p2²) [kg/(s·Pa²)].
-    leakage_coefficient: f64,
+    pub(crate) leakage_coefficient: f64,
     /// The state layout, fixed by the parameters (cached: the right-hand side reads it).
     layout: Layout,
+    /// The orifice law when the one-pass equations of [`crate::isothermal`] apply: isothermal
+    /// level, orifice law, the paper's four states.
+    pub(crate) paper_law: Option<OrificeLaw>,
+    /// Cq·a_max/√T of a fully open valve path at the gas temperature (orifice law).
+    pub(crate) valve_coefficient: f64,
 }
 
 impl Actuator {
@@ -180,6 +185,8 @@ impl Actuator {
             rt,
             leakage_coefficient,
             layout: Layout::MECHANICAL,
+            paper_law: None,
+            valve_coefficient: f64::NAN,
         }
         .with_layout()
     }
@@ -191,6 +198,13 @@ impl Actuator {
             tubes: self.tube.is_some(),
             bristle: self.params.load.friction_model == FrictionModel::LuGre,
         };
+        if let FlowLaw::Orifice { law, max_area } = self.flow {
+            self.valve_coefficient = law.coefficient(max_area, self.params.gas.temperature);
+            let isothermal = self.params.thermodynamics.model == ThermodynamicModel::Isothermal;
+            if isothermal && self.layout == Layout::MECHANICAL {
+                self.paper_law = Some(law);
+            }
+        }
         self
     }
 
@@ -565,14 +579,14 @@ impl Actuator {
     }
 
     /// Whether [`Actuator::jacobian`] is exact for this actuator (isothermal level with the
-    /// orifice law); otherwise the solver uses finite differences.
+    /// orifice law on the paper's four states, [`crate::isothermal`]); otherwise the solver
+    /// uses finite differences.
     pub fn has_analytic_jacobian(&self) -> bool {
-        self.params.thermodynamics.model == ThermodynamicModel::Isothermal
-            && matches!(self.flow, FlowLaw::Orifice { .. })
+        self.paper_law.is_some()
     }
 
-    /// Analytic Jacobian ∂f/∂y of [`Actuator::derivatives`], y = (x, v, p1, p2), with
-    /// f = derivatives(s) passed in. With ṁ_i(p1, p2) the chamber flows:
+    /// Analytic Jacobian ∂f/∂y of [`Actuator::derivatives`], y = (x, v, p1, p2). With
+    /// ṁ_i(p1, p2) the chamber flows:
     ///
     /// ```text
     /// ∂ẋ/∂v = 1                                   (free)
@@ -583,73 +597,16 @@ impl Actuator {
     ///
     /// (A1 = A2 = A for a rodless cylinder, model-reference.md §17.1.)
     ///
-    /// At a stop v is 0 in the pressure equations, so the x and v columns vanish.
+    /// At a stop v is 0 in the pressure equations, so the x and v columns vanish. With the
+    /// Stribeck law the friction slope is that of sliding in the direction of v.
     ///
-    /// Only for the isothermal level with the orifice law ([`Actuator::has_analytic_jacobian`]);
-    /// NaN otherwise.
-    pub fn jacobian(&self, s: &State, o: &Openings, mode: Mode, f: &State) -> [[f64; 4]; 4] {
-        self.jacobian_in(s, o, &self.regimes(s), mode, f)
-    }
-
-    /// [`Actuator::jacobian`] with the valve paths on the branches `regimes`
-    /// ([`crate::regime`]).
-    pub fn jacobian_in(
-        &self,
-        s: &State,
-        o: &Openings,
-        regimes: &Regimes,
-        mode: Mode,
-        f: &State,
-    ) -> [[f64; 4]; 4] {
-        let FlowLaw::Orifice { law, max_area } = &self.flow else {
+    /// Only where [`Actuator::has_analytic_jacobian`] holds; NaN otherwise.
+    pub fn jacobian(&self, s: &State, o: &Openings, mode: Mode) -> [[f64; 4]; 4] {
+        if !self.has_analytic_jacobian() {
             return [[f64::NAN; 4]; 4];
-        };
-        let t = self.params.gas.temperature;
-        let (ps, pa) = (self.params.sources.supply_pressure, self.params.sources.exhaust_pressure);
-        let q = |k: usize, pu, pd, s: f64| {
-            if s == 0.0 {
-                (0.0, 0.0, 0.0)
-            } else {
-                law.mass_flow_with_partials_in(regimes[k], pu, pd, s * max_area, t)
-            }
-        };
-        let (_, _, ds1) = q(0, ps, s.p1, o.supply_1);
-        let (_, de1, _) = q(1, s.p1, pa, o.exhaust_1);
-        let (_, _, ds2) = q(2, ps, s.p2, o.supply_2);
-        let (_, de2, _) = q(3, s.p2, pa, o.exhaust_2);
-        let (g1, g2) = (2.0 * self.leakage_coefficient * s.p1, -2.0 * self.leakage_coefficient * s.p2);
-        // ṁ1 = q_s1 − q_e1 − G,  ṁ2 = q_s2 − q_e2 + G
-        let dm1 = (ds1 - de1 - g1, -g2);
-        let dm2 = (g1, ds2 - de2 + g2);
-        let (v1, v2) = self.volumes(s.x);
-        let (a1, a2) = (self.area_1, self.area_2);
-        let mut j = [[0.0; 4]; 4];
-        let v = match mode {
-            Mode::Free => {
-                let l = &self.params.load;
-                j[0][1] = 1.0;
-                // Stribeck: the sliding direction is patched in by the engine's Phase.
-                j[1][1] = -self.friction_slope(s.v, s.v.signum()) / l.mass;
-                let k = crate::load::stiffness(l);
-                if k != 0.0 {
-                    // F_load = F + k·(x − x0) + M·g·sin θ
-                    j[1][0] = -k / l.mass;
-                }
-                j[1][2] = a1 / l.mass;
-                j[1][3] = -a2 / l.mass;
-                j[2][0] = -f.p1 * a1 / v1;
-                j[2][1] = -s.p1 * a1 / v1;
-                j[3][0] = f.p2 * a2 / v2;
-                j[3][1] = s.p2 * a2 / v2;
-                s.v
-            }
-            Mode::AtLeftStop | Mode::AtRightStop | Mode::Stuck => 0.0,
-        };
-        j[2][2] = (self.rt * dm1.0 - a1 * v) / v1;
-        j[2][3] = self.rt * dm1.1 / v1;
-        j[3][2] = self.rt * dm2.0 / v2;
-        j[3][3] = (self.rt * dm2.1 + a2 * v) / v2;
-        j
+        }
+        let y = [s.x, s.v, s.p1, s.p2];
+        self.paper_derivatives_and_jacobian(&y, o, &self.regimes(s), mode, s.v.signum()).1
     }
 
     /// Mode at t = 0 (MODEL.md §6): x ≤ 0, v ≤ 0 and F_net ≤ F_C → at the left stop;

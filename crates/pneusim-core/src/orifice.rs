@@ -82,15 +82,28 @@ impl OrificeLaw {
         if area == 0.0 {
             return 0.0;
         }
-        let c = self.discharge_coefficient * area / temperature.sqrt();
+        self.coefficient(area, temperature) * self.unit_flow(regime, p_up, p_down)
+    }
+
+    /// c = Cq·a/√T, so that q = c·φ ([`OrificeLaw::unit_flow`]): the factor of the flow
+    /// through area `area` [m²] at upstream temperature `temperature` [K] that does not depend
+    /// on the pressures.
+    #[inline]
+    pub fn coefficient(&self, area: f64, temperature: f64) -> f64 {
+        self.discharge_coefficient * area / temperature.sqrt()
+    }
+
+    /// φ = q/c on the branch `regime` [Pa·√(kg·K/J)]: p_high·Cm(r) with the sign of the flow.
+    #[inline]
+    pub fn unit_flow(&self, regime: Regime, p_up: f64, p_down: f64) -> f64 {
         let k = &self.constants;
         match regime {
-            Regime::ForwardChoked => c * p_up * k.choked,
-            Regime::ForwardSubsonic => c * p_up * subsonic(k, p_down / p_up),
+            Regime::ForwardChoked => p_up * k.choked,
+            Regime::ForwardSubsonic => p_up * subsonic(k, p_down / p_up),
             // p_high·k_lam·(1 − p_low/p_high) = k_lam·(p_high − p_low), one line through 0.
-            Regime::Laminar => c * self.laminar_slope * (p_up - p_down),
-            Regime::ReverseSubsonic => -c * p_down * subsonic(k, p_up / p_down),
-            Regime::ReverseChoked => -c * p_down * k.choked,
+            Regime::Laminar => self.laminar_slope * (p_up - p_down),
+            Regime::ReverseSubsonic => -p_down * subsonic(k, p_up / p_down),
+            Regime::ReverseChoked => -p_down * k.choked,
         }
     }
 }
@@ -140,25 +153,32 @@ impl OrificeLaw {
         if area == 0.0 {
             return (0.0, 0.0, 0.0);
         }
-        let c = self.discharge_coefficient * area / temperature.sqrt();
+        let c = self.coefficient(area, temperature);
+        let (q, dq_up, dq_down) = self.unit_flow_with_partials(regime, p_up, p_down);
+        (c * q, c * dq_up, c * dq_down)
+    }
+
+    /// [`OrificeLaw::unit_flow`] and its partial derivatives (φ, ∂φ/∂p_up, ∂φ/∂p_down).
+    #[inline]
+    pub fn unit_flow_with_partials(&self, regime: Regime, p_up: f64, p_down: f64) -> (f64, f64, f64) {
         let choked = self.constants.choked;
         match regime {
-            Regime::ForwardChoked => (c * p_up * choked, c * choked, 0.0),
+            Regime::ForwardChoked => (p_up * choked, choked, 0.0),
             Regime::ForwardSubsonic => {
                 let r = p_down / p_up;
                 let (cm, d) = self.subsonic_and_slope(r);
-                (c * p_up * cm, c * (cm - r * d), c * d)
+                (p_up * cm, cm - r * d, d)
             }
             Regime::Laminar => {
-                let k = c * self.laminar_slope;
+                let k = self.laminar_slope;
                 (k * (p_up - p_down), k, -k)
             }
             Regime::ReverseSubsonic => {
                 let r = p_up / p_down;
                 let (cm, d) = self.subsonic_and_slope(r);
-                (-c * p_down * cm, -c * d, -c * (cm - r * d))
+                (-p_down * cm, -d, -(cm - r * d))
             }
-            Regime::ReverseChoked => (-c * p_down * choked, 0.0, -c * choked),
+            Regime::ReverseChoked => (-p_down * choked, 0.0, -choked),
         }
     }
 }

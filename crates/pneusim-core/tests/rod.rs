@@ -148,8 +148,7 @@ fn analytic_jacobian_matches_finite_differences_with_a_rod() {
             t2: 293.15,
             ..State::default()
         };
-        let f = a.derivatives(&st, &o, Mode::Free);
-        let j = a.jacobian(&st, &o, Mode::Free, &f);
+        let j = a.jacobian(&st, &o, Mode::Free);
         let y = [st.x, st.v, st.p1, st.p2];
         let h = [1e-7, 1e-6, 1.0, 1.0];
         for col in 0..4 {

@@ -46,7 +46,8 @@ fn a_full_stroke_takes_at_least_two_over_the_rate_and_the_rate_stays_below_it() 
             2.0 / rate
         );
         assert!(duration >= 2.0 / rate, "full stroke in {duration} s < 2/ṡ_max = {} s", 2.0 / rate);
-        assert!(max_rate <= rate, "|ṡ| reached {max_rate}/s > ṡ_max = {rate}/s");
+        // (To rounding: the solver's state may sit an ulp above the saturation.)
+        assert!(max_rate <= rate * (1.0 + 1e-12), "|ṡ| reached {max_rate}/s > ṡ_max = {rate}/s");
         // The limit, not the spool's own dynamics, sets the time: close to 2/ṡ_max, and the
         // speed gets close to the limit.
         assert!(duration <= 1.1 * 2.0 / rate, "full stroke in {duration} s ≫ 2/ṡ_max");

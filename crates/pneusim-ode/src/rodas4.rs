@@ -585,12 +585,11 @@ impl<const N: usize> Rodas4<N> {
         sys: &S,
     ) -> Result<([f64; N], [[f64; N]; N], Option<[f64; N]>), OdeError> {
         let t = self.t;
-        let f0 = sys.rhs(t, &self.y);
+        let (f0, jac) = sys.rhs_and_jacobian(t, &self.y);
         self.stats.rhs_evals += 1;
         if !all_finite(&f0) {
             return Err(OdeError::NonFinite { t });
         }
-        let jac = sys.jacobian(t, &self.y, &f0);
         self.stats.jacobian_evals += 1;
         let ft = sys.time_derivative(t, &self.y, &f0);
         if !jac.iter().all(all_finite) || !ft.as_ref().is_none_or(all_finite) {

@@ -29,6 +29,17 @@ pub trait OdeSystem<const N: usize> {
         finite_difference_jacobian(self, t, y, f)
     }
 
+    /// `f(t, y)` and the Jacobian together, as the integrator needs them at the start of a
+    /// step. Default: [`rhs`](OdeSystem::rhs), then [`jacobian`](OdeSystem::jacobian). Override
+    /// when both come cheaper from one pass (an analytic Jacobian that evaluates the same
+    /// terms as `f`).
+    #[inline]
+    fn rhs_and_jacobian(&self, t: f64, y: &[f64; N]) -> ([f64; N], [[f64; N]; N]) {
+        let f = self.rhs(t, y);
+        let j = self.jacobian(t, y, &f);
+        (f, j)
+    }
+
     /// Explicit time derivative `∂f/∂t` at `(t, y)` (with `f = f(t, y)`), or
     /// `None` for an **autonomous** system (`∂f/∂t = 0`), which is the
     /// default and costs nothing.

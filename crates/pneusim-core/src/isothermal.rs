@@ -1,0 +1,196 @@
+//! The paper's model on its own four states in one pass: the isothermal level with the
+//! orifice law, y = (x, v, p1, p2), no tubes, ideal valve (MODEL.md §2–6).
+//!
+//! These are the equations of [`Actuator::derivatives`] for that case, written once more as
+//! a flat function of the state vector, because the solver spends most of its time here: the
+//! constant factor Cq·a_max/√T of the valve paths is taken from the actuator instead of
+//! being recomputed per path, and the right-hand side and the analytic Jacobian are formed
+//! from the same flow evaluations at the start of each step. `tests/kernel.rs` checks that
+//! both agree with the general functions.
+//!
+//! With the flows ṁ1 = q_s1 − q_e1 − G, ṁ2 = q_s2 − q_e2 + G (MODEL.md §4–5):
+//!
+//! ```text
+//! dx/dt = v,  dv/dt = (F_c − F_f(v) − F_load(x))/M          (free; 0 at a stop)
+//! dp1/dt = (R·T·ṁ1 − p1·A1·v)/V1,  dp2/dt = (R·T·ṁ2 + p2·A2·v)/V2   (v = 0 at a stop)
+//! ```
+//!
+//! and the Jacobian as documented at [`Actuator::jacobian`].
+
+use crate::model::{Actuator, Mode, cylinder_force};
+use crate::regime::Regimes;
+use crate::valve::Openings;
+
+/// Net mass flows into the chambers and their partial derivatives.
+struct Flows {
+    /// ṁ1, ṁ2 [kg/s].
+    net: (f64, f64),
+    /// (∂ṁ1/∂p1, ∂ṁ1/∂p2), (∂ṁ2/∂p1, ∂ṁ2/∂p2) [kg/(s·Pa)].
+    partials: ((f64, f64), (f64, f64)),
+}
+
+impl Actuator {
+    /// ṁ1, ṁ2 (and with `PARTIALS` their derivatives) for chamber pressures p1, p2.
+    #[inline(always)]
+    fn paper_flows<const PARTIALS: bool>(&self, p1: f64, p2: f64, o: &Openings, regimes: &Regimes) -> Flows {
+        let Some(law) = self.paper_law.as_ref() else {
+            // Not this actuator's model (see Actuator::has_analytic_jacobian).
+            let nan = (f64::NAN, f64::NAN);
+            return Flows { net: nan, partials: (nan, nan) };
+        };
+        let c = self.valve_coefficient;
+        let [s1, e1, s2, e2] = self.path_pressures(p1, p2);
+        let openings = [o.supply_1, o.exhaust_1, o.supply_2, o.exhaust_2];
+        // (q, ∂q/∂p_up, ∂q/∂p_down) of path k.
+        let q = |k: usize, (p_up, p_down): (f64, f64)| {
+            if openings[k] == 0.0 {
+                (0.0, 0.0, 0.0)
+            } else if PARTIALS {
+                let (q, du, dd) = law.unit_flow_with_partials(regimes[k], p_up, p_down);
+                let ck = c * openings[k];
+                (ck * q, ck * du, ck * dd)
+            } else {
+                (c * openings[k] * law.unit_flow(regimes[k], p_up, p_down), 0.0, 0.0)
+            }
+        };
+        let (qs1, qe1, qs2, qe2) = (q(0, s1), q(1, e1), q(2, s2), q(3, e2));
+        let g = self.leakage(p1, p2);
+        let net = (qs1.0 - qe1.0 - g, qs2.0 - qe2.0 + g);
+        if !PARTIALS {
+            return Flows { net, partials: ((0.0, 0.0), (0.0, 0.0)) };
+        }
+        // G = k·(p1² − p2²): ∂G/∂p1 = 2k·p1, ∂G/∂p2 = −2k·p2. Chamber i is the downstream node
+        // of its supply path and the upstream node of its exhaust path.
+        let (g1, g2) = (2.0 * self.leakage_coefficient * p1, -2.0 * self.leakage_coefficient * p2);
+        let partials = ((qs1.2 - qe1.1 - g1, -g2), (g1, qs2.2 - qe2.1 + g2));
+        Flows { net, partials }
+    }
+
+    /// dy/dt for y = (x, v, p1, p2) in `mode`, with the valve paths on the branches `regimes`
+    /// and, for the Stribeck law, sliding direction `direction`.
+    #[inline]
+    pub(crate) fn paper_derivatives(
+        &self,
+        y: &[f64; 4],
+        o: &Openings,
+        regimes: &Regimes,
+        mode: Mode,
+        direction: f64,
+    ) -> [f64; 4] {
+        let flows = self.paper_flows::<false>(y[2], y[3], o, regimes);
+        self.paper_state_derivatives(y, &flows, mode, direction)
+    }
+
+    #[inline(always)]
+    fn paper_state_derivatives(&self, y: &[f64; 4], flows: &Flows, mode: Mode, direction: f64) -> [f64; 4] {
+        let (x, v, p1, p2) = (y[0], y[1], y[2], y[3]);
+        let (v1, v2) = self.volumes(x);
+        let (m1, m2) = flows.net;
+        if mode != Mode::Free {
+            return [0.0, 0.0, self.rt * m1 / v1, self.rt * m2 / v2];
+        }
+        let load = &self.params.load;
+        let force = cylinder_force(p1, p2, self.area_1, self.area_2)
+            - crate::load::external_force(load, x)
+            - self.friction_sliding(v, direction);
+        [
+            v,
+            force / load.mass,
+            (self.rt * m1 - p1 * self.area_1 * v) / v1,
+            (self.rt * m2 + p2 * self.area_2 * v) / v2,
+        ]
+    }
+
+    /// [`Actuator::paper_derivatives`] and its Jacobian ∂f/∂y, from one evaluation of the flows.
+    #[inline]
+    pub(crate) fn paper_derivatives_and_jacobian(
+        &self,
+        y: &[f64; 4],
+        o: &Openings,
+        regimes: &Regimes,
+        mode: Mode,
+        direction: f64,
+    ) -> ([f64; 4], [[f64; 4]; 4]) {
+        let flows = self.paper_flows::<true>(y[2], y[3], o, regimes);
+        let f = self.paper_state_derivatives(y, &flows, mode, direction);
+        let (x, v, p1, p2) = (y[0], y[1], y[2], y[3]);
+        let (v1, v2) = self.volumes(x);
+        let (a1, a2) = (self.area_1, self.area_2);
+        let (dm1, dm2) = flows.partials;
+        let mut j = [[0.0; 4]; 4];
+        let v = if mode == Mode::Free {
+            let load = &self.params.load;
+            j[0][1] = 1.0;
+            j[1][1] = -self.friction_slope(v, direction) / load.mass;
+            // F_load = F + k·(x − x0) + M·g·sin θ
+            j[1][0] = -crate::load::stiffness(load) / load.mass;
+            j[1][2] = a1 / load.mass;
+            j[1][3] = -a2 / load.mass;
+            j[2][0] = -f[2] * a1 / v1;
+            j[2][1] = -p1 * a1 / v1;
+            j[3][0] = f[3] * a2 / v2;
+            j[3][1] = p2 * a2 / v2;
+            v
+        } else {
+            0.0
+        };
+        j[2][2] = (self.rt * dm1.0 - a1 * v) / v1;
+        j[2][3] = self.rt * dm1.1 / v1;
+        j[3][2] = self.rt * dm2.0 / v2;
+        j[3][3] = (self.rt * dm2.1 + a2 * v) / v2;
+        (f, j)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use proptest::prelude::*;
+
+    use crate::model::{Actuator, Mode, State};
+    use crate::params::Scenario;
+    use crate::valve::{Openings, ValveCommand};
+
+    fn actuator() -> Actuator {
+        let mut s = Scenario::default();
+        // Every term on: spring, incline, rod on side 2.
+        s.params.load.spring_stiffness = 800.0;
+        s.params.load.spring_position = 0.1;
+        s.params.load.inclination = 0.3;
+        s.params.cylinder.rod_diameter = 8e-3;
+        s.params.cylinder.rod_side = crate::params::RodSide::Two;
+        s.validate().expect("valid");
+        Actuator::new(&s.params)
+    }
+
+    /// Equal up to rounding: the one pass groups the constant factors of the flows
+    /// differently, and dp/dt is a difference of the flow and volume terms.
+    fn close(a: f64, b: f64) -> bool {
+        (a - b).abs() <= 1e-11 * a.abs().max(b.abs()) + 1e-9
+    }
+
+    proptest! {
+        /// The one-pass equations are those of the general ones, and its Jacobian is the one
+        /// the general `jacobian` returns.
+        #[test]
+        fn one_pass_equations_match_the_general_ones(
+            x in 0.0..0.3f64, v in -3.0..3.0f64, p1 in 0.8e5..7e5f64, p2 in 0.8e5..7e5f64,
+            u in -1.0..1.0f64, free in proptest::bool::ANY,
+        ) {
+            let a = actuator();
+            prop_assume!(a.has_analytic_jacobian());
+            let o = Openings::CLOSED.after(&ValveCommand::Spool(u));
+            let mode = if free { Mode::Free } else { Mode::AtLeftStop };
+            let st = State { x, v, p1, p2, t1: 293.15, t2: 293.15, tube_p1: p1, tube_p2: p2, ..State::default() };
+            let regimes = a.regimes(&st);
+            let general = a.derivatives(&st, &o, mode);
+            let y = [x, v, p1, p2];
+            let fast = a.paper_derivatives(&y, &o, &regimes, mode, v.signum());
+            let (both, j) = a.paper_derivatives_and_jacobian(&y, &o, &regimes, mode, v.signum());
+            for (k, want) in [general.x, general.v, general.p1, general.p2].into_iter().enumerate() {
+                prop_assert!(close(fast[k], want), "f[{}]: one pass {}, general {}", k, fast[k], want);
+                prop_assert_eq!(both[k], fast[k]);
+            }
+            prop_assert_eq!(j, a.jacobian(&st, &o, mode));
+        }
+    }
+}
