@@ -319,7 +319,12 @@ where
         let t1 = self.ode.t();
         let y1 = *self.ode.y();
         let temperature = phase.actuator.params.gas.temperature;
-        check_state(&layout.read(&y1, temperature), t1)?;
+        // The full check (and its message) only when the quick one for the paper's layout fails.
+        let plainly_valid =
+            layout == Layout::MECHANICAL && y1.iter().all(|v| v.is_finite()) && y1[2] > 0.0 && y1[3] > 0.0;
+        if !plainly_valid {
+            check_state(&layout.read(&y1, temperature), t1)?;
+        }
         let stroke = phase.actuator.params.cylinder.stroke;
         // At a stop: released when the margin becomes strictly positive.
         let mut first: Option<(f64, Event)> = None;
@@ -368,11 +373,9 @@ where
             phase.openings.supply_2,
             phase.openings.exhaust_2,
         ];
-        let paths = |y: &[f64; N]| {
-            let s = layout.read(y, temperature);
-            let (n1, n2) = phase.actuator.port_pressures(&s);
-            phase.actuator.path_pressures(n1, n2)
-        };
+        // The pressures the valve ports see: the chambers', or the tube nodes'.
+        let ports = if layout.tubes { layout.tube_index() } else { 2 };
+        let paths = |y: &[f64; N]| phase.actuator.path_pressures(y[ports], y[ports + 1]);
         let (paths0, paths1) = (paths(&y0), paths(&y1));
         for k in (0..4).filter(|&k| layout.has_spool() || openings[k] != 0.0) {
             let regime = phase.regimes[k];

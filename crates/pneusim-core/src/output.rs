@@ -30,6 +30,15 @@ impl OutputGrid {
         (k as i64) as f64 * self.interval
     }
 
+    /// The times of the first `n` instants, [`OutputGrid::time`] of 0 … n − 1.
+    pub fn times(&self, n: usize) -> Vec<f64> {
+        match i32::try_from(n) {
+            // The same numbers as `time`, from a conversion that vectorises (i32 → f64).
+            Ok(n) => (0..n).map(|k| f64::from(k) * self.interval).collect(),
+            Err(_) => (0..n).map(|k| self.time(k)).collect(),
+        }
+    }
+
     /// The time of the last instant, round(duration/Δ)·Δ.
     pub fn end(&self) -> f64 {
         self.time(self.last)
@@ -184,4 +193,34 @@ fn append_cubic_lanes(column: &mut Vec<f64>, n: i32, a: f64, b: f64, c: [f64; 4]
         let th = a + f64::from(j) * b;
         c[0] + th * (c[1] + th * (c[2] + th * c[3]))
     }));
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn times_are_the_instants_bit_for_bit() {
+        let grid = OutputGrid::new(0.7, 1e-4);
+        let times = grid.times(grid.last + 1);
+        assert_eq!(times.len(), 7001);
+        for (k, &t) in times.iter().enumerate() {
+            assert_eq!(t, grid.time(k), "instant {k}");
+        }
+    }
+
+    #[test]
+    fn both_cubic_kernels_give_the_same_numbers() {
+        // The AVX2 version (where the processor has it) and the portable one.
+        let c = [1.5e5, -2.0e3, 3.7e2, -1.1e1];
+        let (mut fast, mut portable) = (Vec::new(), Vec::new());
+        append_cubic(&mut fast, 1001, 0.013, 9.87e-4, c);
+        append_cubic_lanes(&mut portable, 1001, 0.013, 9.87e-4, c);
+        assert_eq!(fast, portable);
+        for (j, &y) in portable.iter().enumerate() {
+            let th = 0.013 + j as f64 * 9.87e-4;
+            let want = c[0] + th * (c[1] + th * (c[2] + th * c[3]));
+            assert_eq!(y, want, "θ_{j}");
+        }
+    }
 }

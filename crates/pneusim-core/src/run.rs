@@ -74,12 +74,14 @@ pub fn run(scenario: &Scenario) -> Result<RunOutput, Error> {
 /// The trace t, x, v, p1, p2, force (then T1, T2 on the energy level) from the sampled
 /// states on `grid`; force = p1·A1 − p2·A2 with `areas` = (A1, A2) (model-reference.md §17.1).
 fn trace_of(states: Vec<Vec<f64>>, layout: Layout, grid: &OutputGrid, areas: (f64, f64)) -> Trace {
-    let t = (0..states[0].len()).map(|k| grid.time(k)).collect();
-    let force = states[2]
-        .iter()
-        .zip(&states[3])
-        .map(|(&p1, &p2)| crate::model::cylinder_force(p1, p2, areas.0, areas.1))
-        .collect();
+    let t = grid.times(states[0].len());
+    // One loop per case of crate::model::cylinder_force, so that each vectorises.
+    let (p1, p2) = (&states[2], &states[3]);
+    let force = if areas.0 == areas.1 {
+        p1.iter().zip(p2).map(|(&p1, &p2)| crate::model::cylinder_force(p1, p2, areas.0, areas.0)).collect()
+    } else {
+        p1.iter().zip(p2).map(|(&p1, &p2)| crate::model::cylinder_force(p1, p2, areas.0, areas.1)).collect()
+    };
     let mut states = states.into_iter();
     let mechanical: Vec<Vec<f64>> = states.by_ref().take(4).collect();
     let layout_columns = layout.columns();
