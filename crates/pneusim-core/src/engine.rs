@@ -67,32 +67,6 @@ impl<const N: usize> OdeSystem<N> for Phase<'_> {
             self.add_table_force_to(t, &mut d[1]);
             return std::array::from_fn(|i| d[i]);
         }
-        if N == 4 {
-            // The paper's layout (x, v, p1, p2), the only one with four states: read and
-            // written directly.
-            let temperature = self.actuator.params.gas.temperature;
-            let s = State {
-                x: y[0],
-                v: y[1],
-                p1: y[2],
-                p2: y[3],
-                t1: temperature,
-                t2: temperature,
-                tube_p1: y[2],
-                tube_p2: y[3],
-                ..State::default()
-            };
-            let mut d = self.actuator.derivatives_sliding(
-                &s,
-                &self.openings,
-                &self.regimes,
-                self.mode,
-                self.direction,
-            );
-            self.add_table_force(t, &mut d);
-            let d4 = [d.x, d.v, d.p1, d.p2];
-            return std::array::from_fn(|i| d4[i]);
-        }
         let s = layout.read(y, self.actuator.params.gas.temperature);
         if layout.is_basic() {
             let mut d = self.actuator.derivatives_sliding(
@@ -373,8 +347,7 @@ where
             phase.openings.supply_2,
             phase.openings.exhaust_2,
         ];
-        // The pressures the valve ports see: the chambers', or the tube nodes'.
-        let ports = if layout.tubes { layout.tube_index() } else { 2 };
+        let ports = layout.port_index();
         let paths = |y: &[f64; N]| phase.actuator.path_pressures(y[ports], y[ports + 1]);
         let (paths0, paths1) = (paths(&y0), paths(&y1));
         for k in (0..4).filter(|&k| layout.has_spool() || openings[k] != 0.0) {

@@ -5,8 +5,8 @@
 //! a flat function of the state vector, because the solver spends most of its time here: the
 //! constant factor Cq·a_max/√T of the valve paths is taken from the actuator instead of
 //! being recomputed per path, and the right-hand side and the analytic Jacobian are formed
-//! from the same flow evaluations at the start of each step. `tests/kernel.rs` checks that
-//! both agree with the general functions.
+//! from the same flow evaluations at the start of each step. The property test below checks
+//! that both agree with the general functions.
 //!
 //! With the flows ṁ1 = q_s1 − q_e1 − G, ṁ2 = q_s2 − q_e2 + G (MODEL.md §4–5):
 //!

@@ -102,6 +102,14 @@ impl Layout {
         self.spool_index() + 2 * self.spool as usize
     }
 
+    /// Index of the pressure the valve's port 1 sees (port 2's follows): the tube node's
+    /// p_t1 with tubes, the chamber's p1 without (as [`crate::model::Actuator::port_pressures`]
+    /// reads a [`State`]).
+    #[inline]
+    pub fn port_index(self) -> usize {
+        if self.tubes { self.tube_index() } else { 2 }
+    }
+
     /// Index of z, when the bristle deflection is a state.
     #[inline]
     pub fn bristle_index(self) -> usize {
