@@ -648,21 +648,6 @@ class Model:
             s_s2, s_e2 = conn[cmd.port_2]
         return (s_s1, s_e1, s_s2, s_e2)
 
-    def areas_for(self, cmd: Command, areas: tuple) -> tuple:
-        a_s1, a_e1, a_s2, a_e2 = areas
-        am = self.a_max
-        if cmd.u is not None:
-            u = cmd.u
-            pos = u if u > 0.0 else 0.0
-            neg = -u if u < 0.0 else 0.0
-            return (am * pos, am * neg, am * neg, am * pos)
-        conn = {"supply": (am, 0.0), "exhaust": (0.0, am), "closed": (0.0, 0.0)}
-        if cmd.port_1 is not None:
-            a_s1, a_e1 = conn[cmd.port_1]
-        if cmd.port_2 is not None:
-            a_s2, a_e2 = conn[cmd.port_2]
-        return (a_s1, a_e1, a_s2, a_e2)
-
     # --- §4, §5 -------------------------------------------------------------
     def leak(self, p1: float, p2: float) -> float:
         return self.kG * (p1 * p1 - p2 * p2)
@@ -798,8 +783,8 @@ def simulate(sc: Scenario, method: str = "LSODA", rtol: float = 1e-10,
                 ok = y[0] <= c.value
             if ok:
                 fired[c.index] = True
-                areas = m.areas_for(c, areas)
                 fr = m.fractions_for(c, fr)
+                areas = tuple(m.a_max * s for s in fr)
                 if m.iso:
                     events.append((t, f"command {c.describe()} fired; "
                                       f"fractions={tuple(f'{s:.3g}' for s in fr)}"))
