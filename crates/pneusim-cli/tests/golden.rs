@@ -6,6 +6,7 @@
 
 use std::path::{Path, PathBuf};
 
+use pneusim_core::params::Method;
 use pneusim_core::run::run;
 
 fn root() -> PathBuf {
@@ -21,11 +22,15 @@ fn read_csv(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
     (header, rows)
 }
 
-/// Runs `scenario` and checks every column against `golden` to `tolerance` of its range.
-fn check(scenario: &Path, golden: &Path, tolerance: f64) {
+/// Runs `scenario` (with its own method, or `method`) and checks every column against
+/// `golden` to `tolerance` of its range.
+fn check(scenario: &Path, golden: &Path, tolerance: f64, method: Option<Method>) {
     let text = std::fs::read_to_string(scenario).unwrap();
     let name = scenario.file_stem().unwrap().to_string_lossy().into_owned();
-    let s = pneusim_scenario::parse_scenario(&text, &name).unwrap_or_else(|e| panic!("{name}: {e}"));
+    let mut s = pneusim_scenario::parse_scenario(&text, &name).unwrap_or_else(|e| panic!("{name}: {e}"));
+    if let Some(m) = method {
+        s.simulation.method = m;
+    }
     let out = run(&s).unwrap_or_else(|e| panic!("{name}: {e}"));
     let (header, rows) = read_csv(golden);
     assert_eq!(&header[..6], ["t", "x", "v", "p1", "p2", "force"]);
@@ -70,7 +75,7 @@ macro_rules! golden {
         fn $test() {
             let r = root();
             let name = stringify!($test);
-            check(&r.join($dir).join(format!("{name}.toml")), &r.join("tests/golden").join(format!("{name}.csv")), $tol);
+            check(&r.join($dir).join(format!("{name}.toml")), &r.join("tests/golden").join(format!("{name}.csv")), $tol, None);
         }
     )*};
 }
@@ -87,11 +92,10 @@ golden! {
     closed_ports_midrun_noleak: "tools/reference/scenarios", 1e-4;
     external_load_bigger_cylinder: "tools/reference/scenarios", 1e-4;
     gauge_reversal_long_stroke: "tools/reference/scenarios", 1e-4;
-    // p2 spans only 194 Pa around 1 bar here (1/3000 of its level): 1e-4 of that range is
-    // 0.02 Pa, far below the solver's pressure tolerance at default accuracy (atol + rtol·p
-    // = 0.7 Pa per step). The deviation, about 1 Pa in the stiff settling of p2, is 1e-5 of
-    // its level; the column is checked to 1e-2 of its range.
-    load_too_large_held: "tools/reference/scenarios", 1e-2;
+    // p2 moves by only 194 Pa around 1 bar here: 1e-4 of that range is 0.02 Pa, below the
+    // per-step pressure tolerance; it takes the default method's order-4 dense output inside
+    // long stiff steps (RODAS4's order-3 one is 1 Pa off, 6e-3 of the range).
+    load_too_large_held: "tools/reference/scenarios", 1e-4;
     partial_u0p3_from_left: "tools/reference/scenarios", 1e-4;
     partial_u_neg0p6_retract: "tools/reference/scenarios", 1e-4;
     port_commands_keep_unnamed: "tools/reference/scenarios", 1e-4;
@@ -110,6 +114,16 @@ golden! {
     polytropic_alpha1_fig3: "tools/reference/scenarios/levels", 1e-4;
     polytropic_fig3: "tools/reference/scenarios/levels", 1e-4;
     polytropic_fig8: "tools/reference/scenarios/levels", 1e-4;
+}
+
+/// The other method, `simulation.method = "rodas4"`, meets MODEL.md §8 on the presets too.
+#[test]
+fn presets_with_rodas4() {
+    let r = root();
+    for (name, _) in pneusim_scenario::presets() {
+        let scenario = r.join("scenarios/paper").join(format!("{name}.toml"));
+        check(&scenario, &r.join("tests/golden").join(format!("{name}.csv")), 1e-4, Some(Method::Rodas4));
+    }
 }
 
 /// The presets written independently for the reference implementation parse to the same

@@ -2,7 +2,7 @@
 //! [`crate::simulation::Simulation`] drives a 4-state and a 6-state system alike; and the
 //! right-hand side it integrates between two events ([`Phase`]).
 
-use pneusim_ode::{OdeSystem, Options, Rodas4, Stats, Tolerances, locate_root};
+use pneusim_ode::{OdeSystem, Options, Rosenbrock, Stats, Tolerances, locate_root};
 
 use crate::error::Error;
 use crate::model::{Actuator, Layout, Mode, State};
@@ -231,7 +231,7 @@ pub(crate) fn new_engine(
         let scales: [f64; N] = a.state_scales();
         let layout = a.layout();
         Box::new(Solver {
-            ode: Rodas4::new(
+            ode: Rosenbrock::new(
                 0.0,
                 layout.vector::<N>(s),
                 Tolerances { rtol, atol: scales.map(|x| x * atol) },
@@ -257,7 +257,7 @@ pub(crate) fn new_engine(
 /// size serves several layouts, e.g. 6 is (x, v, p1, p2, T1, T2), (x, v, p1, p2, s, ṡ) or
 /// (x, v, p1, p2, p_t1, p_t2)).
 struct Solver<const N: usize> {
-    ode: Rodas4<N>,
+    ode: Rosenbrock<N>,
     layout: Layout,
 }
 

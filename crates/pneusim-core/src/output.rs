@@ -81,6 +81,7 @@ pub struct Segment {
     y1: [f64; Layout::MAX_LEN],
     q1: [f64; Layout::MAX_LEN],
     q2: [f64; Layout::MAX_LEN],
+    q3: [f64; Layout::MAX_LEN],
 }
 
 impl Segment {
@@ -105,6 +106,7 @@ impl Segment {
             y1: pad(&dense.y),
             q1: pad(&dense.q1),
             q2: pad(&dense.q2),
+            q3: pad(&dense.q3),
         }
     }
 
@@ -121,7 +123,7 @@ impl Segment {
     #[inline]
     fn component(&self, i: usize, theta: f64) -> f64 {
         let th1 = 1.0 - theta;
-        th1 * self.y0[i] + theta * (self.y1[i] + th1 * (self.q1[i] + theta * self.q2[i]))
+        th1 * self.y0[i] + theta * (self.y1[i] + th1 * (self.q1[i] + theta * (self.q2[i] + theta * self.q3[i])))
     }
 
     /// The state at instant k; `temperature` fills T1, T2 when the segment has none.
@@ -152,17 +154,18 @@ impl Segment {
                 (0, Some(x)) => column.extend(std::iter::repeat_n(x, n)),
                 (1, Some(_)) => column.extend(std::iter::repeat_n(0.0, n)),
                 _ => {
-                    // The interpolant as a cubic in θ, evaluated by Horner's rule:
-                    // (1−θ)y0 + θ[y1 + (1−θ)(q1 + θq2)] = y0 + θ(y1 − y0 + q1) + θ²(q2 − q1) − θ³q2
-                    let (y0, y1, q1, q2) = (self.y0[i], self.y1[i], self.q1[i], self.q2[i]);
-                    append_cubic(column, n, a, b, [y0, y1 - y0 + q1, q2 - q1, -q2]);
+                    // The interpolant as a quartic in θ, evaluated by Horner's rule:
+                    // (1−θ)y0 + θ[y1 + (1−θ)(q1 + θq2 + θ²q3)]
+                    //   = y0 + θ(y1 − y0 + q1) + θ²(q2 − q1) + θ³(q3 − q2) − θ⁴q3
+                    let (y0, y1, q1, q2, q3) = (self.y0[i], self.y1[i], self.q1[i], self.q2[i], self.q3[i]);
+                    append_quartic(column, n, a, b, [y0, y1 - y0 + q1, q2 - q1, q3 - q2, -q3]);
                 }
             }
         }
     }
 }
 
-/// Appends c0 + θ·(c1 + θ·(c2 + θ·c3)) at θ_j = a + j·b, j = 0 … n − 1, to `column`.
+/// Appends c0 + θ·(c1 + θ·(c2 + θ·(c3 + θ·c4))) at θ_j = a + j·b, j = 0 … n − 1, to `column`.
 ///
 /// This fills most of a run's output and is written so that it vectorises: the index is an
 /// i32 (packed i32 → f64 conversion exists on every x86-64, unlike i64 or u64; one step
@@ -170,28 +173,28 @@ impl Segment {
 /// is compiled a second time for four lanes instead of two; it uses no fused multiply-add,
 /// so both versions give the same numbers bit for bit.
 #[inline]
-fn append_cubic(column: &mut Vec<f64>, n: usize, a: f64, b: f64, c: [f64; 4]) {
+fn append_quartic(column: &mut Vec<f64>, n: usize, a: f64, b: f64, c: [f64; 5]) {
     let n = i32::try_from(n).expect("fewer than 2^31 output instants in one step");
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx2") {
         // SAFETY: the processor supports AVX2, checked just above.
-        unsafe { append_cubic_avx2(column, n, a, b, c) };
+        unsafe { append_quartic_avx2(column, n, a, b, c) };
         return;
     }
-    append_cubic_lanes(column, n, a, b, c);
+    append_quartic_lanes(column, n, a, b, c);
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-fn append_cubic_avx2(column: &mut Vec<f64>, n: i32, a: f64, b: f64, c: [f64; 4]) {
-    append_cubic_lanes(column, n, a, b, c);
+fn append_quartic_avx2(column: &mut Vec<f64>, n: i32, a: f64, b: f64, c: [f64; 5]) {
+    append_quartic_lanes(column, n, a, b, c);
 }
 
 #[inline(always)]
-fn append_cubic_lanes(column: &mut Vec<f64>, n: i32, a: f64, b: f64, c: [f64; 4]) {
+fn append_quartic_lanes(column: &mut Vec<f64>, n: i32, a: f64, b: f64, c: [f64; 5]) {
     column.extend((0..n).map(|j| {
         let th = a + f64::from(j) * b;
-        c[0] + th * (c[1] + th * (c[2] + th * c[3]))
+        c[0] + th * (c[1] + th * (c[2] + th * (c[3] + th * c[4])))
     }));
 }
 
@@ -210,16 +213,16 @@ mod tests {
     }
 
     #[test]
-    fn both_cubic_kernels_give_the_same_numbers() {
+    fn both_quartic_kernels_give_the_same_numbers() {
         // The AVX2 version (where the processor has it) and the portable one.
-        let c = [1.5e5, -2.0e3, 3.7e2, -1.1e1];
+        let c = [1.5e5, -2.0e3, 3.7e2, -1.1e1, 2.3];
         let (mut fast, mut portable) = (Vec::new(), Vec::new());
-        append_cubic(&mut fast, 1001, 0.013, 9.87e-4, c);
-        append_cubic_lanes(&mut portable, 1001, 0.013, 9.87e-4, c);
+        append_quartic(&mut fast, 1001, 0.013, 9.87e-4, c);
+        append_quartic_lanes(&mut portable, 1001, 0.013, 9.87e-4, c);
         assert_eq!(fast, portable);
         for (j, &y) in portable.iter().enumerate() {
             let th = 0.013 + j as f64 * 9.87e-4;
-            let want = c[0] + th * (c[1] + th * (c[2] + th * c[3]));
+            let want = c[0] + th * (c[1] + th * (c[2] + th * (c[3] + th * c[4])));
             assert_eq!(y, want, "θ_{j}");
         }
     }

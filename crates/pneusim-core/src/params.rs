@@ -255,7 +255,11 @@ macro_rules! choice_enum {
 choice_enum! {
     /// Integration method.
     Method {
-        /// Rosenbrock method RODAS4 (Hairer & Wanner), L-stable, for the stiff phases.
+        /// Rosenbrock method Rodas5P (Steinebach 2023): order 5, L-stable, dense output of
+        /// order 4. The default.
+        Rodas5P = "rodas5p",
+        /// Rosenbrock method RODAS4 (Hairer & Wanner 1996): order 4, L-stable, dense output of
+        /// order 3.
         Rodas4 = "rodas4",
     }
 }

@@ -31,7 +31,7 @@ use crate::engine::{Engine, Event, Phase, check_state, new_engine};
 use crate::error::Error;
 use crate::model::{Actuator, Mode, State};
 pub use crate::output::{OutputGrid, Segment};
-use crate::params::{ActuatorParams, Initial, SimulationSettings};
+use crate::params::{ActuatorParams, Initial, Method, SimulationSettings};
 use crate::regime::Regimes;
 use crate::valve::{Openings, ValveCommand};
 
@@ -122,7 +122,11 @@ impl Simulation {
             tube_p2: p2,
             bristle: 0.0,
         };
-        let opts = Options { h_max: settings.duration.max(1e-6), ..Options::default() };
+        let method = match settings.method {
+            Method::Rodas5P => pneusim_ode::Method::Rodas5P,
+            Method::Rodas4 => pneusim_ode::Method::Rodas4,
+        };
+        let opts = Options { h_max: settings.duration.max(1e-6), method, ..Options::default() };
         check_state(&state, 0.0)?;
         let (state, mode) = actuator.initial_state(&state, 0.0);
         let engine = new_engine(layout, &state, &actuator, settings.rtol, settings.atol, opts);

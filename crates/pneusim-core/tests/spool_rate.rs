@@ -46,8 +46,10 @@ fn a_full_stroke_takes_at_least_two_over_the_rate_and_the_rate_stays_below_it() 
             2.0 / rate
         );
         assert!(duration >= 2.0 / rate, "full stroke in {duration} s < 2/ṡ_max = {} s", 2.0 / rate);
-        // (To rounding: the solver's state may sit an ulp above the saturation.)
-        assert!(max_rate <= rate * (1.0 + 1e-12), "|ṡ| reached {max_rate}/s > ṡ_max = {rate}/s");
+        // The exact ṡ only approaches ṡ_max; the solver's ṡ may overshoot it by its local
+        // error, a few rtol (Rodas5P at the default rtol = 1e-6: 6.4e-7 relative).
+        let slack = 5.0 * s.simulation.rtol;
+        assert!(max_rate <= rate * (1.0 + slack), "|ṡ| reached {max_rate}/s > ṡ_max = {rate}/s");
         // The limit, not the spool's own dynamics, sets the time: close to 2/ṡ_max, and the
         // speed gets close to the limit.
         assert!(duration <= 1.1 * 2.0 / rate, "full stroke in {duration} s ≫ 2/ṡ_max");

@@ -4,20 +4,24 @@
 //! states (`N` ≈ 2–10, given as a const generic), built for the pneumatic
 //! actuator simulator's driver where per-step overhead matters.
 //!
-//! ## Method
+//! ## Methods
 //!
-//! [`Rodas4`] implements the Rosenbrock method **RODAS** (order 4 with an
-//! embedded order-3 error estimate, 6 stages, L-stable, stiffly accurate) of
-//! E. Hairer and G. Wanner, *Solving Ordinary Differential Equations II:
-//! Stiff and Differential-Algebraic Problems*, 2nd ed., Springer 1996,
-//! §IV.7 (Table 7.2 and the Fortran code `rodas.f`, coefficient set
-//! `METH = 1`), together with its continuous extension of order 3 (dense
-//! output). The coefficients are stored in the "W-transformed" form used by
-//! `rodas.f` (`A_ij`, `C_ij`, `c_i`, `d_i`, `γ = 1/4`) and by
-//! OrdinaryDiffEq.jl (`Rodas4Tableau` in `src/tableaus/rosenbrock_tableaus.jl`,
-//! SciML/OrdinaryDiffEq.jl), from which the numbers — including the dense
-//! output coefficients `h_2j`, `h_3j` — were transcribed; see [`rodas4`] for the
-//! stage equations.
+//! [`Rosenbrock`] implements two L-stable, stiffly accurate Rosenbrock methods with
+//! embedded error estimates and continuous extensions (dense output), chosen by
+//! [`Options::method`]:
+//!
+//! * [`Method::Rodas5P`] (the default): order 5, embedded order 4, 8 stages, dense output
+//!   of order 4; G. Steinebach, *BIT Numer. Math.* 63 (2023) 27.
+//! * [`Method::Rodas4`]: the method **RODAS** (order 4, embedded order 3, 6 stages, dense
+//!   output of order 3) of E. Hairer and G. Wanner, *Solving Ordinary Differential
+//!   Equations II: Stiff and Differential-Algebraic Problems*, 2nd ed., Springer 1996,
+//!   §IV.7 (Table 7.2 and the Fortran code `rodas.f`, coefficient set `METH = 1`).
+//!
+//! The coefficients are stored in the "W-transformed" form used by `rodas.f` (`A_ij`,
+//! `C_ij`, `c_i`, `d_i`, `γ`) and by OrdinaryDiffEq.jl (`Rodas4Tableau` and
+//! `Rodas5PTableau` in `src/tableaus/rosenbrock_tableaus.jl`, SciML/OrdinaryDiffEq.jl),
+//! from which the numbers — including the dense output coefficients `h_rj` — were
+//! transcribed; see [`rosenbrock`] for the stage equations.
 //!
 //! ## Overview
 //!
@@ -25,9 +29,9 @@
 //!   analytic Jacobian `∂f/∂y` (default: forward finite differences,
 //!   [`finite_difference_jacobian`]) and `∂f/∂t` (default: the system is
 //!   autonomous, `∂f/∂t = 0`).
-//! * [`Rodas4`] — the adaptive integrator: [`Rodas4::step`] takes one accepted
-//!   step (never past `t_end`), [`Rodas4::interpolate`] evaluates the dense
-//!   output inside the last step, [`Rodas4::restart`] resets the state after a
+//! * [`Rosenbrock`] — the adaptive integrator: [`Rosenbrock::step`] takes one accepted
+//!   step (never past `t_end`), [`Rosenbrock::interpolate`] evaluates the dense
+//!   output inside the last step, [`Rosenbrock::restart`] resets the state after a
 //!   discontinuity.
 //! * [`locate_root`] / [`locate_root_bracket`] — event location on a scalar
 //!   function (Illinois method with a bisection safeguard).
@@ -41,18 +45,19 @@
 //!   double crossing inside one step (e.g. a ball that leaves the floor and
 //!   comes back within one long step of an exactly-integrated parabola): bound
 //!   [`Options::h_max`] by the shortest time between events, or also check
-//!   points of [`Rodas4::interpolate`] inside the step. [`locate_root`] returns
+//!   points of [`Rosenbrock::interpolate`] inside the step. [`locate_root`] returns
 //!   the point just *after* the crossing, so a restart there does not
 //!   re-trigger the same event.
-//! * **Cost per step.** One Jacobian, one LU of an `N × N` matrix and 6
-//!   right-hand-side calls per attempt (plus `N` calls for the default
-//!   finite-difference Jacobian); rejected attempts reuse the Jacobian. All
+//! * **Cost per step.** One Jacobian, one factorisation of an `N × N` matrix and 7
+//!   (Rodas5P) or 5 (RODAS4) right-hand-side calls per attempt, plus one at the start
+//!   of each step (and `N` calls for the default finite-difference Jacobian);
+//!   rejected attempts reuse the Jacobian. All
 //!   data lives on the stack; nothing allocates.
 //!
 //! ## Typical driver loop
 //!
 //! ```
-//! use pneusim_ode::{locate_root, OdeSystem, Options, Rodas4, Tolerances};
+//! use pneusim_ode::{locate_root, OdeSystem, Options, Rosenbrock, Tolerances};
 //!
 //! /// y' = -y
 //! struct Decay;
@@ -62,7 +67,7 @@
 //!     }
 //! }
 //!
-//! let mut s = Rodas4::new(0.0, [1.0], Tolerances::uniform(1e-10, 1e-12), Options::default());
+//! let mut s = Rosenbrock::new(0.0, [1.0], Tolerances::uniform(1e-10, 1e-12), Options::default());
 //! let t_end = 2.0;
 //! let mut t_event = None;
 //! while s.t() < t_end {
@@ -85,18 +90,18 @@
 #![warn(missing_docs)]
 
 mod linalg;
-pub mod rodas4;
+pub mod rosenbrock;
 mod root;
 mod system;
 
-pub use rodas4::{DenseStep, Options, Rodas4, Stats, Tolerances};
+pub use rosenbrock::{DenseStep, Method, Options, Rosenbrock, Stats, Tolerances};
 pub use root::{locate_root, locate_root_bracket};
 pub use system::{
     DEFAULT_FD_SCALE, OdeSystem, finite_difference_jacobian, finite_difference_jacobian_scaled,
     finite_difference_time_derivative,
 };
 
-/// Errors returned by [`Rodas4::step`] and [`Rodas4::step_fixed`].
+/// Errors returned by [`Rosenbrock::step`] and [`Rosenbrock::step_fixed`].
 ///
 /// Every failure mode of the integrator ends in one of these; the integrator
 /// never panics on bad numbers and never retries forever.
@@ -129,7 +134,7 @@ pub enum OdeError {
         t: f64,
     },
     /// [`Options::max_consecutive_rejects`] step attempts in a row were
-    /// rejected within one call of [`Rodas4::step`].
+    /// rejected within one call of [`Rosenbrock::step`].
     #[error("{count} consecutive rejected steps at t = {t} (last h = {h:e})")]
     TooManyRejections {
         /// Time at the start of the failed step.
@@ -140,7 +145,7 @@ pub enum OdeError {
         count: usize,
     },
     /// `W = I/(hγ) − J` was numerically singular for a forced step size
-    /// ([`Rodas4::step_fixed`] only; adaptive steps shrink `h` instead).
+    /// ([`Rosenbrock::step_fixed`] only; adaptive steps shrink `h` instead).
     #[error("singular iteration matrix at t = {t}, h = {h:e}")]
     SingularMatrix {
         /// Time at the start of the step.
@@ -148,7 +153,7 @@ pub enum OdeError {
         /// The forced step size.
         h: f64,
     },
-    /// `t_end` passed to [`Rodas4::step`] is NaN or not strictly after the
+    /// `t_end` passed to [`Rosenbrock::step`] is NaN or not strictly after the
     /// current time (integration is forward only).
     #[error("invalid end time t_end = {t_end} (current t = {t}): must be > t")]
     InvalidEndTime {
@@ -157,14 +162,14 @@ pub enum OdeError {
         /// The offending end time.
         t_end: f64,
     },
-    /// A forced step size passed to [`Rodas4::step_fixed`] is not finite and
+    /// A forced step size passed to [`Rosenbrock::step_fixed`] is not finite and
     /// positive.
     #[error("invalid step size h = {h}")]
     InvalidStepSize {
         /// The offending step size.
         h: f64,
     },
-    /// The [`Tolerances`] or [`Options`] given to [`Rodas4::new`] are
+    /// The [`Tolerances`] or [`Options`] given to [`Rosenbrock::new`] are
     /// inconsistent (reported on the first step).
     #[error("invalid configuration: {0}")]
     InvalidConfig(&'static str),

@@ -2,17 +2,26 @@
 
 mod common;
 use common::*;
-use pneusim_ode::{OdeSystem, Options, Rodas4, Tolerances};
+use pneusim_ode::{Method, OdeSystem, Options, Rosenbrock, Tolerances};
+
+/// Both methods with their order p: global error O(h^p), local error O(h^(p+1)), error
+/// estimate O(h^p), dense output of order p − 1 (its local error O(h^p)).
+const METHODS: [(Method, f64); 2] = [(Method::Rodas4, 4.0), (Method::Rodas5P, 5.0)];
+
+fn options(method: Method) -> Options {
+    Options { method, ..Options::default() }
+}
 
 /// Maximum global error over the nodes of `n` fixed steps on `[0, t_end]`.
 fn fixed_step_error<S: OdeSystem<N>, const N: usize>(
+    method: Method,
     sys: &S,
     y0: [f64; N],
     t_end: f64,
     n: usize,
     exact: impl Fn(f64) -> [f64; N],
 ) -> f64 {
-    let mut s = Rodas4::new(0.0, y0, Tolerances::uniform(0.0, 1.0), Options::default());
+    let mut s = Rosenbrock::new(0.0, y0, Tolerances::uniform(0.0, 1.0), options(method));
     let h = t_end / n as f64;
     let mut e: f64 = 0.0;
     for _ in 0..n {
@@ -31,37 +40,39 @@ fn check_order(name: &str, errs: &[f64], lo: f64, hi: f64) {
 }
 
 #[test]
-fn global_order_is_4_with_fixed_steps() {
+fn global_order_with_fixed_steps() {
     // Rosenbrock order theory assumes the exact Jacobian: analytic ones here.
     let ns = [20, 40, 80, 160];
     let t_end = 2.0;
+    for (m, p) in METHODS {
+        let (lo, hi) = (p - 0.3, p + 0.5);
+        let e: Vec<f64> = ns
+            .iter()
+            .map(|&n| fixed_step_error(m, &ForcedDecay, [1.0], t_end, n, |t| [ForcedDecay::exact(t)]))
+            .collect();
+        check_order(&format!("{m:?} y' = -y + sin t"), &e, lo, hi);
 
-    let e: Vec<f64> = ns
-        .iter()
-        .map(|&n| fixed_step_error(&ForcedDecay, [1.0], t_end, n, |t| [ForcedDecay::exact(t)]))
-        .collect();
-    check_order("y' = -y + sin t", &e, 3.7, 4.5);
+        let e: Vec<f64> = ns
+            .iter()
+            .map(|&n| fixed_step_error(m, &NonlinearForced, [1.0], t_end, n, |t| [NonlinearForced::exact(t)]))
+            .collect();
+        check_order(&format!("{m:?} y' = -(y - sin t)^2 + cos t"), &e, lo, hi);
 
-    let e: Vec<f64> = ns
-        .iter()
-        .map(|&n| fixed_step_error(&NonlinearForced, [1.0], t_end, n, |t| [NonlinearForced::exact(t)]))
-        .collect();
-    check_order("y' = -(y - sin t)^2 + cos t", &e, 3.7, 4.5);
+        let e: Vec<f64> = ns
+            .iter()
+            .map(|&n| fixed_step_error(m, &KeplerAnalytic, [1.0, 0.0, 0.0, 1.0], t_end, n, Kepler::exact))
+            .collect();
+        check_order(&format!("{m:?} Kepler"), &e, lo, hi);
 
-    let e: Vec<f64> = ns
-        .iter()
-        .map(|&n| fixed_step_error(&KeplerAnalytic, [1.0, 0.0, 0.0, 1.0], t_end, n, Kepler::exact))
-        .collect();
-    check_order("Kepler", &e, 3.7, 4.5);
-
-    // The default finite-difference Jacobian changes the errors only marginally.
-    let e_fd: Vec<f64> = ns
-        .iter()
-        .map(|&n| fixed_step_error(&Kepler, [1.0, 0.0, 0.0, 1.0], t_end, n, Kepler::exact))
-        .collect();
-    println!("Kepler with FD Jacobian: errors {}", fe(&e_fd));
-    for (a, b) in e.iter().zip(&e_fd) {
-        assert!((a - b).abs() < 0.05 * a, "FD Jacobian changed the error: {a:e} vs {b:e}");
+        // The default finite-difference Jacobian changes the errors only marginally.
+        let e_fd: Vec<f64> = ns
+            .iter()
+            .map(|&n| fixed_step_error(m, &Kepler, [1.0, 0.0, 0.0, 1.0], t_end, n, Kepler::exact))
+            .collect();
+        println!("{m:?} Kepler with FD Jacobian: errors {}", fe(&e_fd));
+        for (a, b) in e.iter().zip(&e_fd) {
+            assert!((a - b).abs() < 0.05 * a, "FD Jacobian changed the error: {a:e} vs {b:e}");
+        }
     }
 }
 
@@ -78,48 +89,59 @@ fn dropping_the_time_derivative_loses_order() {
         }
     }
     let t_end = 2.0;
-    let e: Vec<f64> = [20, 40, 80, 160]
-        .iter()
-        .map(|&n| fixed_step_error(&NoDt, [1.0], t_end, n, |t| [NonlinearForced::exact(t)]))
-        .collect();
-    let orders = observed_orders(&e);
-    println!("without df/dt: errors {}, orders {orders:.3?} (expected clearly < 3.7)", fe(&e));
-    assert!(*orders.last().unwrap() < 3.5);
+    for (m, p) in METHODS {
+        let e: Vec<f64> = [20, 40, 80, 160]
+            .iter()
+            .map(|&n| fixed_step_error(m, &NoDt, [1.0], t_end, n, |t| [NonlinearForced::exact(t)]))
+            .collect();
+        let orders = observed_orders(&e);
+        println!("{m:?} without df/dt: errors {}, orders {orders:.3?} (expected clearly < {p})", fe(&e));
+        assert!(*orders.last().unwrap() < 3.5);
+    }
 }
 
 #[test]
-fn embedded_estimate_is_order_3_and_local_error_order_4() {
-    // One step from the exact initial value: the estimate k6 = y1 − ŷ1 is the
-    // local error of the order-3 solution, O(h^4); the order-4 solution has a
-    // local error O(h^5).
+fn embedded_estimate_and_local_error_orders() {
+    // One step from the exact initial value: the estimate k_s = y1 − ŷ1 is the
+    // local error of the embedded solution (order p − 1), O(h^p); the solution of order p
+    // has a local error O(h^(p+1)).
     let hs = [0.2, 0.1, 0.05, 0.025];
-    let mut est = Vec::new();
-    let mut loc = Vec::new();
-    for &h in &hs {
-        let mut s = Rodas4::new(0.0, [1.0, 0.0, 0.0, 1.0], Tolerances::uniform(0.0, 1.0), Options::default());
-        let e = s.step_fixed(&Kepler, h).unwrap();
-        est.push(e);
-        loc.push(max_abs_diff(s.y(), &Kepler::exact(h)));
+    for (m, p) in METHODS {
+        let mut est = Vec::new();
+        let mut loc = Vec::new();
+        for &h in &hs {
+            let mut s = Rosenbrock::new(0.0, [1.0, 0.0, 0.0, 1.0], Tolerances::uniform(0.0, 1.0), options(m));
+            let e = s.step_fixed(&Kepler, h).unwrap();
+            est.push(e);
+            loc.push(max_abs_diff(s.y(), &Kepler::exact(h)));
+        }
+        let oe = observed_orders(&est);
+        let ol = observed_orders(&loc);
+        println!(
+            "{m:?} h = {hs:?}\nestimate (RMS k_s) {} orders {oe:.3?} (expected ~{p})\nlocal error {} orders {ol:.3?} (expected ~{})",
+            fe(&est),
+            fe(&loc),
+            p + 1.0
+        );
+        for (&a, &b) in oe.iter().zip(&ol).skip(1) {
+            assert!((p - 0.4..=p + 0.5).contains(&a), "{m:?} estimate order {a}");
+            assert!((p + 0.5..=p + 1.6).contains(&b), "{m:?} local error order {b}");
+        }
+        // The estimate dominates the true local error of the propagated solution.
+        assert!(est.iter().zip(&loc).all(|(e, l)| e > l));
     }
-    let oe = observed_orders(&est);
-    let ol = observed_orders(&loc);
-    println!(
-        "h = {hs:?}\nestimate (RMS k6) {} orders {oe:.3?} (expected ~4)\nlocal error {} orders {ol:.3?} (expected ~5)",
-        fe(&est),
-        fe(&loc)
-    );
-    for (&p, &q) in oe.iter().zip(&ol).skip(1) {
-        assert!((3.6..=4.5).contains(&p), "estimate order {p}");
-        assert!((4.5..=5.6).contains(&q), "local error order {q}");
-    }
-    // The estimate dominates the true local error of the propagated solution.
-    assert!(est.iter().zip(&loc).all(|(e, l)| e > l));
 }
 
 #[test]
 fn dense_output_is_exact_at_ends_and_accurate_inside() {
+    for (m, _) in METHODS {
+        dense_output_exact_at_ends(m);
+    }
+}
+
+fn dense_output_exact_at_ends(method: Method) {
     let tol = Tolerances::uniform(1e-8, 1e-10);
-    let mut s = Rodas4::new(0.0, [1.0, 0.0, 0.0, 1.0], tol, Options::default());
+    let mut s = Rosenbrock::new(0.0, [1.0, 0.0, 0.0, 1.0], tol, options(method));
     let t_end = 10.0;
     let mut max_inner: f64 = 0.0;
     let mut max_node: f64 = 0.0;
@@ -140,7 +162,7 @@ fn dense_output_is_exact_at_ends_and_accurate_inside() {
         }
     }
     println!(
-        "Kepler rtol 1e-8: {steps} steps, max error at nodes {max_node:.3e}, inside steps {max_inner:.3e} (limit 1e-6)"
+        "{method:?} Kepler rtol 1e-8: {steps} steps, max error at nodes {max_node:.3e}, inside steps {max_inner:.3e} (limit 1e-6)"
     );
     assert!(max_inner < 1e-6);
     assert!(max_inner < 50.0 * max_node.max(1e-9));
@@ -149,21 +171,22 @@ fn dense_output_is_exact_at_ends_and_accurate_inside() {
 #[test]
 fn dense_output_local_order() {
     // Error of the continuous extension at θ = 1/2 after one step from the exact
-    // value: O(h^4) for an order-3 dense output.
+    // value: O(h^p) for a dense output of order p − 1.
     let hs = [0.4, 0.2, 0.1, 0.05];
-    let errs: Vec<f64> = hs
-        .iter()
-        .map(|&h| {
-            let mut s =
-                Rodas4::new(0.0, [1.0, 0.0, 0.0, 1.0], Tolerances::uniform(0.0, 1.0), Options::default());
-            s.step_fixed(&Kepler, h).unwrap();
-            max_abs_diff(&s.interpolate(0.5 * h), &Kepler::exact(0.5 * h))
-        })
-        .collect();
-    let o = observed_orders(&errs);
-    println!("dense output at mid-step: errors {}, orders {o:.3?} (expected ~4, in [3.5, 5.5])", fe(&errs));
-    for &p in &o[1..] {
-        assert!((3.5..=5.5).contains(&p), "dense order {p}");
+    for (m, p) in METHODS {
+        let errs: Vec<f64> = hs
+            .iter()
+            .map(|&h| {
+                let mut s = Rosenbrock::new(0.0, [1.0, 0.0, 0.0, 1.0], Tolerances::uniform(0.0, 1.0), options(m));
+                s.step_fixed(&Kepler, h).unwrap();
+                max_abs_diff(&s.interpolate(0.5 * h), &Kepler::exact(0.5 * h))
+            })
+            .collect();
+        let o = observed_orders(&errs);
+        println!("{m:?} dense output at mid-step: errors {}, orders {o:.3?} (expected ~{p})", fe(&errs));
+        for &q in &o[1..] {
+            assert!((p - 0.5..=p + 1.5).contains(&q), "{m:?} dense order {q}");
+        }
     }
 }
 
@@ -175,7 +198,7 @@ fn error_decreases_with_tolerance() {
     for k in [4, 6, 8, 10] {
         let rtol = 10f64.powi(-k);
         let mut s =
-            Rodas4::new(0.0, [1.0, 0.0, 0.0, 1.0], Tolerances::uniform(rtol, rtol), Options::default());
+            Rosenbrock::new(0.0, [1.0, 0.0, 0.0, 1.0], Tolerances::uniform(rtol, rtol), Options::default());
         while s.t() < t_end {
             s.step(&Kepler, t_end).unwrap();
         }
@@ -193,11 +216,11 @@ fn error_decreases_with_tolerance() {
 fn restart_continues_like_uninterrupted_integration() {
     let tol = Tolerances::uniform(1e-10, 1e-12);
     let (t_mid, t_end) = (2.5, 5.0);
-    let mut a = Rodas4::new(0.0, [1.0], tol, Options::default());
+    let mut a = Rosenbrock::new(0.0, [1.0], tol, Options::default());
     while a.t() < t_end {
         a.step(&NonlinearForced, t_end).unwrap();
     }
-    let mut b = Rodas4::new(0.0, [1.0], tol, Options::default());
+    let mut b = Rosenbrock::new(0.0, [1.0], tol, Options::default());
     while b.t() < t_mid {
         b.step(&NonlinearForced, t_mid).unwrap();
     }
@@ -212,7 +235,7 @@ fn restart_continues_like_uninterrupted_integration() {
         b.step(&NonlinearForced, t_end).unwrap();
     }
     // Automatic step selection after restart_with_step(.., None).
-    let mut c = Rodas4::new(0.0, [1.0], tol, Options::default());
+    let mut c = Rosenbrock::new(0.0, [1.0], tol, Options::default());
     c.step(&NonlinearForced, t_mid).unwrap();
     c.restart_with_step(t_mid, y_mid, None);
     assert_eq!(c.h_next(), None);

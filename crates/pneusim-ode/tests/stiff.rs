@@ -3,7 +3,7 @@
 
 mod common;
 use common::*;
-use pneusim_ode::{OdeSystem, Options, Rodas4, Stats, Tolerances};
+use pneusim_ode::{Method, OdeSystem, Options, Rosenbrock, Stats, Tolerances};
 
 fn integrate<S: OdeSystem<N>, const N: usize>(
     sys: &S,
@@ -11,7 +11,7 @@ fn integrate<S: OdeSystem<N>, const N: usize>(
     t_end: f64,
     tol: Tolerances<N>,
 ) -> ([f64; N], Stats) {
-    let mut s = Rodas4::new(0.0, y0, tol, Options::default());
+    let mut s = Rosenbrock::new(0.0, y0, tol, Options::default());
     while s.t() < t_end {
         s.step(sys, t_end).unwrap();
     }
@@ -93,7 +93,7 @@ fn stiff_linear_takes_few_steps() {
 fn stiff_linear_with_initial_transient() {
     // y(0) = 0 far from the slow manifold: a fast transient with rate 1e6.
     let sys = StiffLinear { lambda: 1e6, fd_time: false };
-    let mut s = Rodas4::new(0.0, [0.0], Tolerances::uniform(1e-6, 1e-8), Options::default());
+    let mut s = Rosenbrock::new(0.0, [0.0], Tolerances::uniform(1e-6, 1e-8), Options::default());
     let exact = |t: f64| {
         let l: f64 = 1e6;
         (l * l * t.cos() + l * t.sin()) / (l * l + 1.0) - (l * l / (l * l + 1.0)) * (-l * t).exp()
@@ -110,19 +110,23 @@ fn stiff_linear_with_initial_transient() {
 
 #[test]
 fn work_counters_are_consistent() {
-    let mut s = Rodas4::new(0.0, [2.0, 0.0], Tolerances::uniform(1e-6, 1e-6), Options::default());
-    let sys = VanDerPol { eps: 1e-6 };
-    let mut calls = 0;
-    while s.t() < 2.0 {
-        s.step(&sys, 2.0).unwrap();
-        calls += 1;
+    // f(t0, y0) per step call, then per attempt 7 (Rodas5P) or 5 (RODAS4), plus 1 for the
+    // starting-step estimate.
+    for (method, per_attempt) in [(Method::Rodas5P, 7), (Method::Rodas4, 5)] {
+        let opts = Options { method, ..Options::default() };
+        let mut s = Rosenbrock::new(0.0, [2.0, 0.0], Tolerances::uniform(1e-6, 1e-6), opts);
+        let sys = VanDerPol { eps: 1e-6 };
+        let mut calls = 0;
+        while s.t() < 2.0 {
+            s.step(&sys, 2.0).unwrap();
+            calls += 1;
+        }
+        let st = s.stats();
+        println!("{method:?}: {st:?}");
+        assert_eq!(st.accepted, calls);
+        assert_eq!(st.jacobian_evals, calls, "one Jacobian per accepted step");
+        assert_eq!(st.lu_decompositions, st.accepted + st.rejected);
+        assert_eq!(st.rhs_evals, calls + per_attempt * (st.accepted + st.rejected) + 1);
+        assert!(st.rejected > 0, "VdP should provoke some rejections");
     }
-    let st = s.stats();
-    println!("{st:?}");
-    assert_eq!(st.accepted, calls);
-    assert_eq!(st.jacobian_evals, calls, "one Jacobian per accepted step");
-    assert_eq!(st.lu_decompositions, st.accepted + st.rejected);
-    // f(t0, y0) per step call, 5 per attempt, 1 for the starting-step estimate.
-    assert_eq!(st.rhs_evals, calls + 5 * (st.accepted + st.rejected) + 1);
-    assert!(st.rejected > 0, "VdP should provoke some rejections");
 }

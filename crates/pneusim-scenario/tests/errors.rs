@@ -269,7 +269,7 @@ fn port_value_must_be_in_the_list() {
 #[test]
 fn method_must_be_known() {
     let d = error("[simulation]\nmethod = \"euler\"\n");
-    check(&d, "simulation.method", Some(2), &["\"euler\"", "\"rodas4\""]);
+    check(&d, "simulation.method", Some(2), &["\"euler\"", "\"rodas5p\"", "\"rodas4\""]);
 }
 
 #[test]

@@ -1,36 +1,49 @@
-//! The RODAS4 Rosenbrock integrator.
+//! Adaptive Rosenbrock integrators: RODAS4 and Rodas5P.
 //!
 //! # Stage equations
 //!
 //! With `W = I/(hγ) − J`, `J = ∂f/∂y(t₀, y₀)`, `f_t = ∂f/∂t(t₀, y₀)` (zero for
-//! autonomous systems) and `C_ij` scaled by `1/h`, each step solves
-//! (Hairer & Wanner II, §IV.7, eq. (7.4') in the form of `rodas.f`):
+//! autonomous systems) and `C_ij` scaled by `1/h`, each step of an `s`-stage method
+//! solves (Hairer & Wanner II, §IV.7, eq. (7.4') in the form of `rodas.f`):
 //!
 //! ```text
-//! W k_i = f(t₀ + c_i h, y₀ + Σ_{j<i} a_ij k_j) + Σ_{j<i} (C_ij / h) k_j + h d_i f_t,   i = 1..6
+//! W k_i = f(t₀ + c_i h, y₀ + Σ_{j<i} a_ij k_j) + Σ_{j<i} (C_ij / h) k_j + h d_i f_t,   i = 1..s
 //! ```
 //!
-//! where stages 5 and 6 are evaluated at `t₀ + h` and the method is stiffly
-//! accurate: `ŷ₁ = y₀ + Σ a_5j k_j + k₅` is the embedded order-3 solution and
-//! `y₁ = ŷ₁ + k₆` the order-4 solution, so `k₆ = y₁ − ŷ₁` is the local error
-//! estimate. Dense output (order 3, continuous extension of `rodas.f`):
+//! Both methods are stiffly accurate: the last two stages are evaluated at `t₀ + h`,
+//! each on the previous stage's result, so `ŷ₁ = y₀ + Σ a_{s−1,j} k_j + k_{s−1}` is the
+//! embedded solution and `y₁ = ŷ₁ + k_s` the solution; `k_s = y₁ − ŷ₁` is the local error
+//! estimate. Dense output (continuous extension):
 //!
 //! ```text
-//! y(t₀ + θh) = (1 − θ) y₀ + θ [ y₁ + (1 − θ) (q₁ + θ q₂) ],   q_r = Σ_{j=1..5} h_{r+1,j} k_j
+//! y(t₀ + θh) = (1 − θ) y₀ + θ [ y₁ + (1 − θ) (q₁ + θ q₂ + θ² q₃) ],   q_r = Σ_j h_{r+1,j} k_j
 //! ```
 //!
-//! Coefficients: Hairer & Wanner II, Table 7.2 / `rodas.f` (`METH = 1`),
-//! transcribed from OrdinaryDiffEq.jl's `Rodas4Tableau`
-//! (`src/tableaus/rosenbrock_tableaus.jl`, SciML/OrdinaryDiffEq.jl), which
-//! copies `rodas.f`. A wrong digit shows up as a loss of order in the tests.
+//! | [`Method`] | order | embedded | stages (new `f` per step) | dense output | `γ` |
+//! |---|---|---|---|---|---|
+//! | [`Method::Rodas4`] | 4 | 3 | 6 (5) | order 3, `q₃ = 0` | 1/4 |
+//! | [`Method::Rodas5P`] | 5 | 4 | 8 (7) | order 4 | 0.2119… |
+//!
+//! Coefficients:
+//! * RODAS4: Hairer & Wanner II, Table 7.2 / `rodas.f` (`METH = 1`), transcribed from
+//!   OrdinaryDiffEq.jl's `Rodas4Tableau` (`src/tableaus/rosenbrock_tableaus.jl`,
+//!   SciML/OrdinaryDiffEq.jl), which copies `rodas.f`.
+//! * Rodas5P: G. Steinebach, "Construction of Rosenbrock–Wanner method Rodas5P and
+//!   numerical benchmarks within the Julia Differential Equations package", *BIT Numer.
+//!   Math.* 63 (2023) 27; transcribed from `Rodas5PTableau` in the same OrdinaryDiffEq.jl
+//!   file, in the same W-transformed form.
+//!
+//! A wrong digit shows up as a loss of order in the tests (`tests/accuracy.rs` measures the
+//! global, local, embedded and dense-output orders of both).
 //!
 //! # Step-size control
 //!
-//! `err = sqrt(mean_i (k₆_i / (atol_i + rtol·max(|y₀_i|, |y₁_i|)))²)`; a step
-//! is accepted if `err ≤ 1`. New step `h_new = h / fac` with
-//! `fac = clamp(err^{1/4} / safety, 1/fac_max, 1/fac_min)`, combined (on
-//! accepted steps) with Gustafsson's predictive controller exactly as in
-//! `rodas.f`: `fac_gus = (h_acc/h)·(err²/err_acc)^{1/4}/safety`, `fac =
+//! `err = sqrt(mean_i (k_s,i / (atol_i + rtol·max(|y₀_i|, |y₁_i|)))²)`; a step
+//! is accepted if `err ≤ 1`. With `q` = embedded order + 1 (4 for RODAS4, 5 for Rodas5P),
+//! new step `h_new = h / fac` with
+//! `fac = clamp(err^{1/q} / safety, 1/fac_max, 1/fac_min)`, combined (on
+//! accepted steps) with Gustafsson's predictive controller as in
+//! `rodas.f`: `fac_gus = (h_acc/h)·(err²/err_acc)^{1/q}/safety`, `fac =
 //! max(fac, fac_gus)`. After a rejection the next accepted step may not grow.
 //! A rejected first step shrinks by 10. Steps whose stages produce non-finite
 //! numbers are rejected and shrunk by 4; a singular `W` shrinks by 2.
@@ -88,9 +101,48 @@ mod tab {
 }
 use tab::*;
 
+/// Rodas5P coefficients (Steinebach 2023), in the same W-transformed form as [`tab`].
+mod tab5 {
+    pub const GAMMA: f64 = 0.21193756319429014;
+    pub const C: [f64; 5] = [0.0, 0.6358126895828704, 0.4095798393397535, 0.9769306725060716, 0.4288403609558664];
+    pub const D: [f64; 5] =
+        [0.21193756319429014, -0.42387512638858027, -0.3384627126235924, 1.8046452872882734, 2.325825639765069];
+    pub const A: [[f64; 5]; 6] = [
+        [0.0; 5],
+        [3.0, 0.0, 0.0, 0.0, 0.0],
+        [2.849394379747939, 0.45842242204463923, 0.0, 0.0, 0.0],
+        [-6.954028509809101, 2.489845061869568, -10.358996098473584, 0.0, 0.0],
+        [2.8029986275628964, 0.5072464736228206, -0.3988312541770524, -0.04721187230404641, 0.0],
+        [-7.502846399306121, 2.561846144803919, -11.627539656261098, -0.18268767659942256, 0.030198172008377946],
+    ];
+    pub const CC: [[f64; 7]; 8] = [
+        [0.0; 7],
+        [-14.155112264123755, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+        [-17.97296035885952, -2.859693295451294, 0.0, 0.0, 0.0, 0.0, 0.0],
+        [147.12150275711716, -1.41221402718213, 71.68940251302358, 0.0, 0.0, 0.0, 0.0],
+        [165.43517024871676, -0.4592823456491126, 42.90938336958603, -5.961986721573306, 0.0, 0.0, 0.0],
+        [24.854864614690072, -3.0009227002832186, 47.4931110020768, 5.5814197821558125, -0.6610691825249471, 0.0, 0.0],
+        [30.91273214028599, -3.1208243349937974, 77.79954646070892, 34.28646028294783, -19.097331116725623,
+         -28.087943162872662, 0.0],
+        [37.80277123390563, -3.2571969029072276, 112.26918849496327, 66.9347231244047, -40.06618937091002,
+         -54.66780262877968, -9.48861652309627],
+    ];
+    pub const H: [[f64; 8]; 3] = [
+        [25.948786856663858, -2.5579724845846235, 10.433815404888879, -2.3679251022685204, 0.524948541321073,
+         1.1241088310450404, 0.4272876194431874, -0.17202221070155493],
+        [-9.91568850695171, -0.9689944594115154, 3.0438037242978453, -24.495224566215796, 20.176138334709044,
+         15.98066361424651, -6.789040303419874, -6.710236069923372],
+        [11.419903575922262, 2.8879645146136994, 72.92137995996029, 80.12511834622643, -52.072871366152654,
+         -59.78993625266729, -0.15582684282751913, 4.883087185713722],
+    ];
+}
+
 /// `(1e-2)^{1/4}`: the floor `err_acc ≥ 1e-2` of the Gustafsson controller (as `rodas.f`),
 /// stored as a fourth root.
 const ERR_ACC_MIN_Q: f64 = 0.31622776601683794;
+
+/// `(1e-2)^{1/5}`, the same floor for Rodas5P.
+const ERR_ACC_MIN_Q5: f64 = 0.3981071705534972;
 
 /// Absolute cap on the step size (keeps `t + h` finite when `h_max = ∞`).
 const H_ABS_MAX: f64 = 1e300;
@@ -132,7 +184,7 @@ pub struct Options {
     /// lifetime (default 10 000 000); exceeding it gives
     /// [`OdeError::TooManySteps`].
     pub max_steps: usize,
-    /// Consecutive rejections allowed within one [`Rodas4::step`] call before
+    /// Consecutive rejections allowed within one [`Rosenbrock::step`] call before
     /// giving up (default 50).
     pub max_consecutive_rejects: usize,
     /// Safety factor of the step-size controller (default 0.9).
@@ -144,6 +196,21 @@ pub struct Options {
     /// Use Gustafsson's predictive controller on accepted steps (default
     /// `true`, as `rodas.f`); otherwise the plain controller.
     pub gustafsson: bool,
+    /// The Rosenbrock scheme (default [`Method::Rodas5P`]).
+    pub method: Method,
+}
+
+/// The Rosenbrock scheme of a [`Rosenbrock`] integrator (see the [module docs](self)).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Method {
+    /// Rodas5P (Steinebach 2023): order 5, embedded order 4, 8 stages, dense output of
+    /// order 4. Fewer steps than RODAS4 at tight tolerances, and an interpolant accurate
+    /// enough inside long stiff steps.
+    #[default]
+    Rodas5P,
+    /// RODAS4 (Hairer & Wanner 1996): order 4, embedded order 3, 6 stages, dense output of
+    /// order 3.
+    Rodas4,
 }
 
 impl Default for Options {
@@ -158,11 +225,12 @@ impl Default for Options {
             fac_min: 0.2,
             fac_max: 6.0,
             gustafsson: true,
+            method: Method::Rodas5P,
         }
     }
 }
 
-/// Work counters since [`Rodas4::new`].
+/// Work counters since [`Rosenbrock::new`].
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Stats {
     /// Accepted steps.
@@ -188,6 +256,7 @@ struct Trial<const N: usize> {
     err: f64,
     q1: [f64; N],
     q2: [f64; N],
+    q3: [f64; N],
 }
 
 /// Why an attempt could not produce a result.
@@ -196,18 +265,20 @@ enum Failure {
     Singular,
 }
 
-/// Adaptive RODAS4 integrator for `N` states; see the [module docs](self).
+/// Adaptive Rosenbrock integrator (RODAS4 or Rodas5P, [`Options::method`]) for `N` states; see the
+/// [module docs](self).
 ///
 /// State: the last accepted step `[t_prev, t]` with its dense output, and the
 /// proposed size of the next step.
 #[derive(Clone, Debug)]
-pub struct Rodas4<const N: usize> {
+pub struct Rosenbrock<const N: usize> {
     t: f64,
     t_prev: f64,
     y: [f64; N],
     y_prev: [f64; N],
     q1: [f64; N],
     q2: [f64; N],
+    q3: [f64; N],
     tol: Tolerances<N>,
     opts: Options,
     config_error: Option<&'static str>,
@@ -254,25 +325,29 @@ fn validate<const N: usize>(tol: &Tolerances<N>, opts: &Options, t0: f64) -> Opt
     }
 }
 
-impl<const N: usize> Rodas4<N> {
+impl<const N: usize> Rosenbrock<N> {
     /// New integrator at `(t0, y0)`. Invalid tolerances or options are
     /// reported as [`OdeError::InvalidConfig`] by the first step.
     pub fn new(t0: f64, y0: [f64; N], tol: Tolerances<N>, opts: Options) -> Self {
         let config_error = validate(&tol, &opts, t0);
-        Rodas4 {
+        Rosenbrock {
             t: t0,
             t_prev: t0,
             y: y0,
             y_prev: y0,
             q1: [0.0; N],
             q2: [0.0; N],
+            q3: [0.0; N],
             tol,
             opts,
             config_error,
             h_next: opts.h_init.map(|h| h.min(opts.h_max)),
             h_last: 0.0,
             h_acc: 0.0,
-            err_acc_q: ERR_ACC_MIN_Q,
+            err_acc_q: match opts.method {
+                Method::Rodas4 => ERR_ACC_MIN_Q,
+                Method::Rodas5P => ERR_ACC_MIN_Q5,
+            },
             accepted_since_restart: 0,
             last_rejected: false,
             stats: Stats::default(),
@@ -348,11 +423,12 @@ impl<const N: usize> Rodas4<N> {
             y: self.y,
             q1: self.q1,
             q2: self.q2,
+            q3: self.q3,
         }
     }
 
     /// Dense output `y(t)` for `t ∈ [t_prev, t]` of the last accepted step
-    /// (order-3 continuous extension, see the module docs). Exact (bitwise)
+    /// (continuous extension, see the module docs). Exact (bitwise)
     /// at both ends; outside the interval it extrapolates the polynomial.
     /// After [`new`](Self::new)/[`restart`](Self::restart) (empty step) it
     /// returns the current state.
@@ -365,7 +441,7 @@ impl<const N: usize> Rodas4<N> {
         if t == self.t_prev {
             return self.y_prev;
         }
-        continuous_extension(&self.y_prev, &self.y, &self.q1, &self.q2, (t - self.t_prev) / dt)
+        continuous_extension(&self.y_prev, &self.y, &self.q1, &self.q2, &self.q3, (t - self.t_prev) / dt)
     }
 
     /// Restart at `(t, y)` after a discontinuity (e.g. an event reset): the
@@ -386,10 +462,11 @@ impl<const N: usize> Rodas4<N> {
         self.y_prev = y;
         self.q1 = [0.0; N];
         self.q2 = [0.0; N];
+        self.q3 = [0.0; N];
         self.h_last = 0.0;
         self.h_next = h.filter(|h| *h > 0.0 && h.is_finite()).map(|h| h.min(self.opts.h_max));
         self.h_acc = 0.0;
-        self.err_acc_q = ERR_ACC_MIN_Q;
+        self.err_acc_q = self.error_root(1e-2);
         self.accepted_since_restart = 0;
         self.last_rejected = false;
         if !t.is_finite() {
@@ -442,8 +519,8 @@ impl<const N: usize> Rodas4<N> {
         h.min(self.opts.h_max).max(self.h_min_at(t))
     }
 
-    /// One Rosenbrock attempt of size `h` from `(t, y)`.
-    #[inline(never)]
+    /// One Rosenbrock attempt of size `h` from `(t, y)` with the configured method.
+    #[inline]
     fn attempt<S: OdeSystem<N>>(
         &mut self,
         sys: &S,
@@ -452,9 +529,16 @@ impl<const N: usize> Rodas4<N> {
         f0: &[f64; N],
         ft: Option<&[f64; N]>,
     ) -> Result<Trial<N>, Failure> {
-        let t = self.t;
-        let y = &self.y;
-        let fac = 1.0 / (h * GAMMA);
+        match self.opts.method {
+            Method::Rodas4 => self.attempt_rodas4(sys, h, jac, f0, ft),
+            Method::Rodas5P => self.attempt_rodas5p(sys, h, jac, f0, ft),
+        }
+    }
+
+    /// `W = I/(hγ) − J`, factored.
+    #[inline]
+    fn factor_w(&mut self, h: f64, gamma: f64, jac: &[[f64; N]; N]) -> Result<Factored<N>, Failure> {
+        let fac = 1.0 / (h * gamma);
         let mut w = [[0.0; N]; N];
         for i in 0..N {
             for j in 0..N {
@@ -463,7 +547,124 @@ impl<const N: usize> Rodas4<N> {
             w[i][i] += fac;
         }
         self.stats.lu_decompositions += 1;
-        let lu = Factored::new(w).ok_or(Failure::Singular)?;
+        Factored::new(w).ok_or(Failure::Singular)
+    }
+
+    /// One Rodas5P attempt of size `h` from `(t, y)`: stages 1–5 at `t + c_i h`, stages 6–8
+    /// at `t + h` with `y` advanced by the previous stage (stiffly accurate), `k₈` the error.
+    #[inline(never)]
+    fn attempt_rodas5p<S: OdeSystem<N>>(
+        &mut self,
+        sys: &S,
+        h: f64,
+        jac: &[[f64; N]; N],
+        f0: &[f64; N],
+        ft: Option<&[f64; N]>,
+    ) -> Result<Trial<N>, Failure> {
+        use tab5::*;
+        let t = self.t;
+        let y = self.y;
+        let lu = self.factor_w(h, GAMMA, jac)?;
+        let ih = 1.0 / h;
+        let mut k = [[0.0; N]; 8];
+        let mut u = y;
+        // Stage S (0-based): its argument, f, the C-combination and ∂f/∂t term, the solve.
+        #[inline(always)]
+        fn stage<const S: usize, const N: usize, Sys: OdeSystem<N>>(
+            sys: &Sys,
+            t: f64,
+            h: f64,
+            ih: f64,
+            y: &[f64; N],
+            u: &mut [f64; N],
+            k: &mut [[f64; N]; 8],
+            ft: Option<&[f64; N]>,
+            lu: &Factored<N>,
+        ) {
+            if S <= 5 {
+                for i in 0..N {
+                    let mut acc = y[i];
+                    for j in 0..S {
+                        acc += A[S][j] * k[j][i];
+                    }
+                    u[i] = acc;
+                }
+            } else {
+                for i in 0..N {
+                    u[i] += k[S - 1][i];
+                }
+            }
+            let ts = if S < 5 { t + C[S] * h } else { t + h };
+            let mut b = sys.rhs(ts, u);
+            for i in 0..N {
+                let mut acc = 0.0;
+                for j in 0..S {
+                    acc += CC[S][j] * k[j][i];
+                }
+                b[i] += ih * acc;
+            }
+            if S < 5 {
+                if let Some(ft) = ft {
+                    for i in 0..N {
+                        b[i] += h * D[S] * ft[i];
+                    }
+                }
+            }
+            k[S] = lu.solve(&b);
+        }
+        let mut b = *f0;
+        if let Some(ft) = ft {
+            for i in 0..N {
+                b[i] += h * D[0] * ft[i];
+            }
+        }
+        k[0] = lu.solve(&b);
+        stage::<1, N, S>(sys, t, h, ih, &y, &mut u, &mut k, ft, &lu);
+        stage::<2, N, S>(sys, t, h, ih, &y, &mut u, &mut k, ft, &lu);
+        stage::<3, N, S>(sys, t, h, ih, &y, &mut u, &mut k, ft, &lu);
+        stage::<4, N, S>(sys, t, h, ih, &y, &mut u, &mut k, ft, &lu);
+        stage::<5, N, S>(sys, t, h, ih, &y, &mut u, &mut k, ft, &lu);
+        stage::<6, N, S>(sys, t, h, ih, &y, &mut u, &mut k, ft, &lu);
+        stage::<7, N, S>(sys, t, h, ih, &y, &mut u, &mut k, ft, &lu);
+        self.stats.rhs_evals += 7;
+        let mut y_new = [0.0; N];
+        let mut sq = 0.0;
+        for i in 0..N {
+            y_new[i] = u[i] + k[7][i];
+            let sk = self.tol.atol[i] + self.tol.rtol * y[i].abs().max(y_new[i].abs());
+            let r = k[7][i] / sk;
+            sq += r * r;
+        }
+        let err = (sq / N as f64).sqrt();
+        if !err.is_finite() || !all_finite(&y_new) {
+            return Err(Failure::NonFinite);
+        }
+        let mut q = [[0.0; N]; 3];
+        for r in 0..3 {
+            for i in 0..N {
+                let mut acc = 0.0;
+                for j in 0..8 {
+                    acc += H[r][j] * k[j][i];
+                }
+                q[r][i] = acc;
+            }
+        }
+        Ok(Trial { y_new, err, q1: q[0], q2: q[1], q3: q[2] })
+    }
+
+    /// One RODAS4 attempt of size `h` from `(t, y)`.
+    #[inline(never)]
+    fn attempt_rodas4<S: OdeSystem<N>>(
+        &mut self,
+        sys: &S,
+        h: f64,
+        jac: &[[f64; N]; N],
+        f0: &[f64; N],
+        ft: Option<&[f64; N]>,
+    ) -> Result<Trial<N>, Failure> {
+        let lu = self.factor_w(h, GAMMA, jac)?;
+        let t = self.t;
+        let y = &self.y;
         let ih = 1.0 / h;
         let mut b = *f0;
         let mut u = [0.0; N];
@@ -560,7 +761,7 @@ impl<const N: usize> Rodas4<N> {
             q1[i] = H21 * k1[i] + H22 * k2[i] + H23 * k3[i] + H24 * k4[i] + H25 * k5[i];
             q2[i] = H31 * k1[i] + H32 * k2[i] + H33 * k3[i] + H34 * k4[i] + H35 * k5[i];
         }
-        Ok(Trial { y_new, err, q1, q2 })
+        Ok(Trial { y_new, err, q1, q2, q3: [0.0; N] })
     }
 
     /// Record an accepted trial of size `h` ending at `t_new`.
@@ -572,6 +773,7 @@ impl<const N: usize> Rodas4<N> {
         self.y = trial.y_new;
         self.q1 = trial.q1;
         self.q2 = trial.q2;
+        self.q3 = trial.q3;
         self.h_last = h;
         self.stats.accepted += 1;
         self.accepted_since_restart += 1;
@@ -685,10 +887,19 @@ impl<const N: usize> Rodas4<N> {
         (err_q / self.opts.safety).clamp(1.0 / self.opts.fac_max, 1.0 / self.opts.fac_min)
     }
 
+    /// `err^{1/q}` with `q` the order of the error estimate plus one (4 for RODAS4, 5 for Rodas5P).
+    #[inline]
+    fn error_root(&self, err: f64) -> f64 {
+        match self.opts.method {
+            Method::Rodas4 => err.sqrt().sqrt(),
+            Method::Rodas5P => err.powf(0.2),
+        }
+    }
+
     /// `fac = h / h_new` of the basic controller.
     #[inline]
     fn controller_fac(&self, err: f64) -> f64 {
-        self.controller_fac_q(err.sqrt().sqrt())
+        self.controller_fac_q(self.error_root(err))
     }
 
     /// New step size after an accepted step of size `h` with error `err`.
@@ -696,7 +907,7 @@ impl<const N: usize> Rodas4<N> {
     fn propose_after_accept(&mut self, h: f64, err: f64) -> f64 {
         // err^{1/4} once; (err²/err_acc)^{1/4} = err^{1/2} / err_acc^{1/4}, with err_acc^{1/4}
         // kept from the previous step: two square roots per step instead of four.
-        let err_q = err.sqrt().sqrt();
+        let err_q = self.error_root(err);
         let mut fac = self.controller_fac_q(err_q);
         if self.opts.gustafsson {
             if self.accepted_since_restart > 1 {
@@ -705,7 +916,7 @@ impl<const N: usize> Rodas4<N> {
                 fac = fac.max(fac_gus);
             }
             self.h_acc = h;
-            self.err_acc_q = if err >= 1e-2 { err_q } else { ERR_ACC_MIN_Q };
+            self.err_acc_q = if err >= 1e-2 { err_q } else { self.error_root(1e-2) };
         }
         let mut h_new = h / fac;
         if self.last_rejected {
@@ -718,8 +929,8 @@ impl<const N: usize> Rodas4<N> {
     /// Take exactly one step of the **given size** `h` from the current state
     /// and accept it regardless of the error estimate (for fixed-step use and
     /// convergence studies). Returns the weighted RMS norm of the embedded
-    /// error estimate `k₆ = y₁ − ŷ₁` (see the module docs); with `rtol = 0`,
-    /// `atol = 1` that is the plain RMS of `k₆`. The adaptive controller's
+    /// error estimate `k_s = y₁ − ŷ₁` (see the module docs); with `rtol = 0`,
+    /// `atol = 1` that is the plain RMS of `k_s`. The adaptive controller's
     /// proposal for the next [`step`](Self::step) is left unchanged.
     pub fn step_fixed<S: OdeSystem<N>>(&mut self, sys: &S, h: f64) -> Result<f64, OdeError> {
         if let Some(msg) = self.config_error {
@@ -742,8 +953,8 @@ impl<const N: usize> Rodas4<N> {
     }
 }
 
-/// The order-3 continuous extension of one RODAS4 step,
-/// `y(θ) = (1−θ)·y₀ + θ·[y₁ + (1−θ)·(q₁ + θ·q₂)]`, θ = (t − t_prev)/h ∈ [0, 1].
+/// The continuous extension of one step (order 3 for RODAS4, 4 for Rodas5P),
+/// `y(θ) = (1−θ)·y₀ + θ·[y₁ + (1−θ)·(q₁ + θ·q₂ + θ²·q₃)]`, θ = (t − t_prev)/h ∈ [0, 1].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DenseStep<const N: usize> {
     /// Start of the step.
@@ -758,37 +969,40 @@ pub struct DenseStep<const N: usize> {
     pub q1: [f64; N],
     /// Second correction coefficient of the interpolant.
     pub q2: [f64; N],
+    /// Third correction coefficient of the interpolant (zero for RODAS4).
+    pub q3: [f64; N],
 }
 
 impl<const N: usize> DenseStep<N> {
     /// The interpolant at θ ∈ [0, 1] (exact at θ = 1 up to rounding; use
-    /// [`Rodas4::interpolate`] where bitwise end values matter).
+    /// [`Rosenbrock::interpolate`] where bitwise end values matter).
     #[inline]
     pub fn eval(&self, theta: f64) -> [f64; N] {
-        continuous_extension(&self.y_prev, &self.y, &self.q1, &self.q2, theta)
+        continuous_extension(&self.y_prev, &self.y, &self.q1, &self.q2, &self.q3, theta)
     }
 
     /// Component `i` of the interpolant at θ.
     #[inline]
     pub fn eval_component(&self, i: usize, theta: f64) -> f64 {
         let th1 = 1.0 - theta;
-        th1 * self.y_prev[i] + theta * (self.y[i] + th1 * (self.q1[i] + theta * self.q2[i]))
+        th1 * self.y_prev[i] + theta * (self.y[i] + th1 * (self.q1[i] + theta * (self.q2[i] + theta * self.q3[i])))
     }
 }
 
-/// `(1−θ)·y₀ + θ·[y₁ + (1−θ)·(q₁ + θ·q₂)]`.
+/// `(1−θ)·y₀ + θ·[y₁ + (1−θ)·(q₁ + θ·(q₂ + θ·q₃))]`.
 #[inline]
 fn continuous_extension<const N: usize>(
     y0: &[f64; N],
     y1: &[f64; N],
     q1: &[f64; N],
     q2: &[f64; N],
+    q3: &[f64; N],
     theta: f64,
 ) -> [f64; N] {
     let th1 = 1.0 - theta;
     let mut out = [0.0; N];
     for i in 0..N {
-        out[i] = th1 * y0[i] + theta * (y1[i] + th1 * (q1[i] + theta * q2[i]));
+        out[i] = th1 * y0[i] + theta * (y1[i] + th1 * (q1[i] + theta * (q2[i] + theta * q3[i])));
     }
     out
 }
@@ -797,39 +1011,43 @@ fn continuous_extension<const N: usize>(
 mod tests {
     use super::*;
 
-    /// The step-size proposal is rodas.f's: plain `err^{-1/4}` controller combined with
-    /// Gustafsson's predictive one, `fac_gus = (h_acc/h)·(err²/max(err_acc, 1e-2))^{1/4}/safety`,
-    /// both clamped to `[1/fac_max, 1/fac_min]`, no growth right after a rejection.
+    /// The step-size proposal is rodas.f's: plain `err^{-1/q}` controller combined with
+    /// Gustafsson's predictive one, `fac_gus = (h_acc/h)·(err²/max(err_acc, 1e-2))^{1/q}/safety`,
+    /// both clamped to `[1/fac_max, 1/fac_min]`, no growth right after a rejection; q = 4 for
+    /// RODAS4, 5 for Rodas5P.
     #[test]
     fn controller_matches_rodas_formula() {
-        let o = Options::default();
-        let reference = |h: f64, err: f64, h_acc: f64, err_acc: f64| {
-            let clamp = |f: f64| f.clamp(1.0 / o.fac_max, 1.0 / o.fac_min);
-            let fac = clamp(err.powf(0.25) / o.safety);
-            let gus = clamp((h_acc / h) * (err * err / err_acc.max(1e-2)).powf(0.25) / o.safety);
-            h / fac.max(gus)
-        };
-        let mut s = Rodas4::new(0.0, [1.0], Tolerances::uniform(1e-6, 1e-6), o);
-        s.accepted_since_restart = 1;
-        // First accepted step: plain controller only.
-        let h1 = s.propose_after_accept(1e-3, 0.3);
-        assert!((h1 - 1e-3 / (0.3f64.powf(0.25) / 0.9)).abs() < 1e-15);
-        // Then the predictive controller, for errors above and below the 1e-2 floor.
-        let mut h_acc = 1e-3;
-        let mut err_acc = 0.3;
-        for (h, err) in [(2e-3, 0.8), (1e-3, 1e-5), (4e-3, 0.5), (3e-3, 0.99), (1e-4, 0.0)] {
-            s.accepted_since_restart = 2;
-            let got = s.propose_after_accept(h, err);
-            let want = reference(h, err, h_acc, err_acc);
-            println!("h {h:e} err {err:e}: proposed {got:e}, formula {want:e}");
-            assert!((got - want).abs() <= 1e-14 * want, "{got:e} vs {want:e}");
-            (h_acc, err_acc) = (h, err);
+        for (method, q) in [(Method::Rodas4, 4.0), (Method::Rodas5P, 5.0)] {
+            let o = Options { method, ..Options::default() };
+            let reference = |h: f64, err: f64, h_acc: f64, err_acc: f64| {
+                let clamp = |f: f64| f.clamp(1.0 / o.fac_max, 1.0 / o.fac_min);
+                let fac = clamp(err.powf(1.0 / q) / o.safety);
+                let gus = clamp((h_acc / h) * (err * err / err_acc.max(1e-2)).powf(1.0 / q) / o.safety);
+                h / fac.max(gus)
+            };
+            let mut s = Rosenbrock::new(0.0, [1.0], Tolerances::uniform(1e-6, 1e-6), o);
+            assert!((s.err_acc_q - 1e-2f64.powf(1.0 / q)).abs() < 1e-15, "{method:?}: floor");
+            s.accepted_since_restart = 1;
+            // First accepted step: plain controller only.
+            let h1 = s.propose_after_accept(1e-3, 0.3);
+            assert!((h1 - 1e-3 / (0.3f64.powf(1.0 / q) / 0.9)).abs() < 1e-15);
+            // Then the predictive controller, for errors above and below the 1e-2 floor.
+            let mut h_acc = 1e-3;
+            let mut err_acc = 0.3;
+            for (h, err) in [(2e-3, 0.8), (1e-3, 1e-5), (4e-3, 0.5), (3e-3, 0.99), (1e-4, 0.0)] {
+                s.accepted_since_restart = 2;
+                let got = s.propose_after_accept(h, err);
+                let want = reference(h, err, h_acc, err_acc);
+                println!("{method:?} h {h:e} err {err:e}: proposed {got:e}, formula {want:e}");
+                assert!((got - want).abs() <= 1e-14 * want, "{got:e} vs {want:e}");
+                (h_acc, err_acc) = (h, err);
+            }
+            // Growth is capped at fac_max, and right after a rejection at 1.
+            s.accepted_since_restart = 1;
+            assert_eq!(s.propose_after_accept(1e-3, 0.0), 1e-3 * o.fac_max);
+            s.last_rejected = true;
+            assert_eq!(s.propose_after_accept(1e-3, 0.0), 1e-3);
+            assert!(!s.last_rejected);
         }
-        // Growth is capped at fac_max, and right after a rejection at 1.
-        s.accepted_since_restart = 1;
-        assert_eq!(s.propose_after_accept(1e-3, 0.0), 1e-3 * o.fac_max);
-        s.last_rejected = true;
-        assert_eq!(s.propose_after_accept(1e-3, 0.0), 1e-3);
-        assert!(!s.last_rejected);
     }
 }
