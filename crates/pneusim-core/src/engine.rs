@@ -253,7 +253,7 @@ pub(crate) fn new_engine(
     }
 }
 
-/// The RODAS4 solver of `N` states with the layout that names them (`N = layout.len()`; one
+/// The Rosenbrock solver of `N` states with the layout that names them (`N = layout.len()`; one
 /// size serves several layouts, e.g. 6 is (x, v, p1, p2, T1, T2), (x, v, p1, p2, s, ṡ) or
 /// (x, v, p1, p2, p_t1, p_t2)).
 struct Solver<const N: usize> {

@@ -123,7 +123,8 @@ impl Segment {
     #[inline]
     fn component(&self, i: usize, theta: f64) -> f64 {
         let th1 = 1.0 - theta;
-        th1 * self.y0[i] + theta * (self.y1[i] + th1 * (self.q1[i] + theta * (self.q2[i] + theta * self.q3[i])))
+        th1 * self.y0[i]
+            + theta * (self.y1[i] + th1 * (self.q1[i] + theta * (self.q2[i] + theta * self.q3[i])))
     }
 
     /// The state at instant k; `temperature` fills T1, T2 when the segment has none.

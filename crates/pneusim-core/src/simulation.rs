@@ -1,4 +1,4 @@
-//! The simulation driver and stepping API: integrates the actuator with the RODAS4 solver of
+//! The simulation driver and stepping API: integrates the actuator with the Rosenbrock solver of
 //! `pneusim-ode`, locates end-stop and release events on the dense output, applies their reset
 //! maps and restarts the solver (MODEL.md §6).
 //!

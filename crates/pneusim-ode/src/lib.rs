@@ -90,12 +90,12 @@
 #![warn(missing_docs)]
 
 mod linalg;
-pub mod rosenbrock;
 mod root;
+pub mod rosenbrock;
 mod system;
 
-pub use rosenbrock::{DenseStep, Method, Options, Rosenbrock, Stats, Tolerances};
 pub use root::{locate_root, locate_root_bracket};
+pub use rosenbrock::{DenseStep, Method, Options, Rosenbrock, Stats, Tolerances};
 pub use system::{
     DEFAULT_FD_SCALE, OdeSystem, finite_difference_jacobian, finite_difference_jacobian_scaled,
     finite_difference_time_derivative,

@@ -104,16 +104,28 @@ use tab::*;
 /// Rodas5P coefficients (Steinebach 2023), in the same W-transformed form as [`tab`].
 mod tab5 {
     pub const GAMMA: f64 = 0.21193756319429014;
-    pub const C: [f64; 5] = [0.0, 0.6358126895828704, 0.4095798393397535, 0.9769306725060716, 0.4288403609558664];
-    pub const D: [f64; 5] =
-        [0.21193756319429014, -0.42387512638858027, -0.3384627126235924, 1.8046452872882734, 2.325825639765069];
+    pub const C: [f64; 5] =
+        [0.0, 0.6358126895828704, 0.4095798393397535, 0.9769306725060716, 0.4288403609558664];
+    pub const D: [f64; 5] = [
+        0.21193756319429014,
+        -0.42387512638858027,
+        -0.3384627126235924,
+        1.8046452872882734,
+        2.325825639765069,
+    ];
     pub const A: [[f64; 5]; 6] = [
         [0.0; 5],
         [3.0, 0.0, 0.0, 0.0, 0.0],
         [2.849394379747939, 0.45842242204463923, 0.0, 0.0, 0.0],
         [-6.954028509809101, 2.489845061869568, -10.358996098473584, 0.0, 0.0],
         [2.8029986275628964, 0.5072464736228206, -0.3988312541770524, -0.04721187230404641, 0.0],
-        [-7.502846399306121, 2.561846144803919, -11.627539656261098, -0.18268767659942256, 0.030198172008377946],
+        [
+            -7.502846399306121,
+            2.561846144803919,
+            -11.627539656261098,
+            -0.18268767659942256,
+            0.030198172008377946,
+        ],
     ];
     pub const CC: [[f64; 7]; 8] = [
         [0.0; 7],
@@ -121,19 +133,65 @@ mod tab5 {
         [-17.97296035885952, -2.859693295451294, 0.0, 0.0, 0.0, 0.0, 0.0],
         [147.12150275711716, -1.41221402718213, 71.68940251302358, 0.0, 0.0, 0.0, 0.0],
         [165.43517024871676, -0.4592823456491126, 42.90938336958603, -5.961986721573306, 0.0, 0.0, 0.0],
-        [24.854864614690072, -3.0009227002832186, 47.4931110020768, 5.5814197821558125, -0.6610691825249471, 0.0, 0.0],
-        [30.91273214028599, -3.1208243349937974, 77.79954646070892, 34.28646028294783, -19.097331116725623,
-         -28.087943162872662, 0.0],
-        [37.80277123390563, -3.2571969029072276, 112.26918849496327, 66.9347231244047, -40.06618937091002,
-         -54.66780262877968, -9.48861652309627],
+        [
+            24.854864614690072,
+            -3.0009227002832186,
+            47.4931110020768,
+            5.5814197821558125,
+            -0.6610691825249471,
+            0.0,
+            0.0,
+        ],
+        [
+            30.91273214028599,
+            -3.1208243349937974,
+            77.79954646070892,
+            34.28646028294783,
+            -19.097331116725623,
+            -28.087943162872662,
+            0.0,
+        ],
+        [
+            37.80277123390563,
+            -3.2571969029072276,
+            112.26918849496327,
+            66.9347231244047,
+            -40.06618937091002,
+            -54.66780262877968,
+            -9.48861652309627,
+        ],
     ];
     pub const H: [[f64; 8]; 3] = [
-        [25.948786856663858, -2.5579724845846235, 10.433815404888879, -2.3679251022685204, 0.524948541321073,
-         1.1241088310450404, 0.4272876194431874, -0.17202221070155493],
-        [-9.91568850695171, -0.9689944594115154, 3.0438037242978453, -24.495224566215796, 20.176138334709044,
-         15.98066361424651, -6.789040303419874, -6.710236069923372],
-        [11.419903575922262, 2.8879645146136994, 72.92137995996029, 80.12511834622643, -52.072871366152654,
-         -59.78993625266729, -0.15582684282751913, 4.883087185713722],
+        [
+            25.948786856663858,
+            -2.5579724845846235,
+            10.433815404888879,
+            -2.3679251022685204,
+            0.524948541321073,
+            1.1241088310450404,
+            0.4272876194431874,
+            -0.17202221070155493,
+        ],
+        [
+            -9.91568850695171,
+            -0.9689944594115154,
+            3.0438037242978453,
+            -24.495224566215796,
+            20.176138334709044,
+            15.98066361424651,
+            -6.789040303419874,
+            -6.710236069923372,
+        ],
+        [
+            11.419903575922262,
+            2.8879645146136994,
+            72.92137995996029,
+            80.12511834622643,
+            -52.072871366152654,
+            -59.78993625266729,
+            -0.15582684282751913,
+            4.883087185713722,
+        ],
     ];
 }
 
@@ -561,72 +619,21 @@ impl<const N: usize> Rosenbrock<N> {
         f0: &[f64; N],
         ft: Option<&[f64; N]>,
     ) -> Result<Trial<N>, Failure> {
-        use tab5::*;
-        let t = self.t;
-        let y = self.y;
-        let lu = self.factor_w(h, GAMMA, jac)?;
-        let ih = 1.0 / h;
-        let mut k = [[0.0; N]; 8];
-        let mut u = y;
-        // Stage S (0-based): its argument, f, the C-combination and ∂f/∂t term, the solve.
-        #[inline(always)]
-        fn stage<const S: usize, const N: usize, Sys: OdeSystem<N>>(
-            sys: &Sys,
-            t: f64,
-            h: f64,
-            ih: f64,
-            y: &[f64; N],
-            u: &mut [f64; N],
-            k: &mut [[f64; N]; 8],
-            ft: Option<&[f64; N]>,
-            lu: &Factored<N>,
-        ) {
-            if S <= 5 {
-                for i in 0..N {
-                    let mut acc = y[i];
-                    for j in 0..S {
-                        acc += A[S][j] * k[j][i];
-                    }
-                    u[i] = acc;
-                }
-            } else {
-                for i in 0..N {
-                    u[i] += k[S - 1][i];
-                }
-            }
-            let ts = if S < 5 { t + C[S] * h } else { t + h };
-            let mut b = sys.rhs(ts, u);
-            for i in 0..N {
-                let mut acc = 0.0;
-                for j in 0..S {
-                    acc += CC[S][j] * k[j][i];
-                }
-                b[i] += ih * acc;
-            }
-            if S < 5 {
-                if let Some(ft) = ft {
-                    for i in 0..N {
-                        b[i] += h * D[S] * ft[i];
-                    }
-                }
-            }
-            k[S] = lu.solve(&b);
-        }
+        let lu = self.factor_w(h, tab5::GAMMA, jac)?;
+        let mut st =
+            Rodas5PStages { sys, t: self.t, h, ih: 1.0 / h, y: self.y, ft, lu, u: self.y, k: [[0.0; N]; 8] };
         let mut b = *f0;
-        if let Some(ft) = ft {
-            for i in 0..N {
-                b[i] += h * D[0] * ft[i];
-            }
-        }
-        k[0] = lu.solve(&b);
-        stage::<1, N, S>(sys, t, h, ih, &y, &mut u, &mut k, ft, &lu);
-        stage::<2, N, S>(sys, t, h, ih, &y, &mut u, &mut k, ft, &lu);
-        stage::<3, N, S>(sys, t, h, ih, &y, &mut u, &mut k, ft, &lu);
-        stage::<4, N, S>(sys, t, h, ih, &y, &mut u, &mut k, ft, &lu);
-        stage::<5, N, S>(sys, t, h, ih, &y, &mut u, &mut k, ft, &lu);
-        stage::<6, N, S>(sys, t, h, ih, &y, &mut u, &mut k, ft, &lu);
-        stage::<7, N, S>(sys, t, h, ih, &y, &mut u, &mut k, ft, &lu);
+        st.add_time_derivative::<0>(&mut b);
+        st.k[0] = st.lu.solve(&b);
+        st.stage::<1>();
+        st.stage::<2>();
+        st.stage::<3>();
+        st.stage::<4>();
+        st.stage::<5>();
+        st.stage::<6>();
+        st.stage::<7>();
         self.stats.rhs_evals += 7;
+        let (y, u, k) = (&self.y, &st.u, &st.k);
         let mut y_new = [0.0; N];
         let mut sq = 0.0;
         for i in 0..N {
@@ -644,7 +651,7 @@ impl<const N: usize> Rosenbrock<N> {
             for i in 0..N {
                 let mut acc = 0.0;
                 for j in 0..8 {
-                    acc += H[r][j] * k[j][i];
+                    acc += tab5::H[r][j] * k[j][i];
                 }
                 q[r][i] = acc;
             }
@@ -953,6 +960,63 @@ impl<const N: usize> Rosenbrock<N> {
     }
 }
 
+/// The working set of one Rodas5P attempt: the step's data, the stage argument `u` and the
+/// stage vectors `k`.
+struct Rodas5PStages<'a, const N: usize, S> {
+    sys: &'a S,
+    t: f64,
+    h: f64,
+    ih: f64,
+    y: [f64; N],
+    ft: Option<&'a [f64; N]>,
+    lu: Factored<N>,
+    u: [f64; N],
+    k: [[f64; N]; 8],
+}
+
+impl<const N: usize, S: OdeSystem<N>> Rodas5PStages<'_, N, S> {
+    /// `b += h·d_J·f_t` for the stages J < 5 that have a time-derivative term.
+    #[inline(always)]
+    fn add_time_derivative<const J: usize>(&self, b: &mut [f64; N]) {
+        if let Some(ft) = self.ft.filter(|_| J < 5) {
+            for i in 0..N {
+                b[i] += self.h * tab5::D[J] * ft[i];
+            }
+        }
+    }
+
+    /// Stage J (0-based, J ≥ 1): its argument, `f` there, the `C` combination, the solve.
+    /// Written per stage (a const J) so that every loop unrolls with constant coefficients.
+    #[inline(always)]
+    fn stage<const J: usize>(&mut self) {
+        use tab5::{A, C, CC};
+        if J <= 5 {
+            for i in 0..N {
+                let mut acc = self.y[i];
+                for j in 0..J {
+                    acc += A[J][j] * self.k[j][i];
+                }
+                self.u[i] = acc;
+            }
+        } else {
+            for i in 0..N {
+                self.u[i] += self.k[J - 1][i];
+            }
+        }
+        let tj = if J < 5 { self.t + C[J] * self.h } else { self.t + self.h };
+        let mut b = self.sys.rhs(tj, &self.u);
+        for i in 0..N {
+            let mut acc = 0.0;
+            for j in 0..J {
+                acc += CC[J][j] * self.k[j][i];
+            }
+            b[i] += self.ih * acc;
+        }
+        self.add_time_derivative::<J>(&mut b);
+        self.k[J] = self.lu.solve(&b);
+    }
+}
+
 /// The continuous extension of one step (order 3 for RODAS4, 4 for Rodas5P),
 /// `y(θ) = (1−θ)·y₀ + θ·[y₁ + (1−θ)·(q₁ + θ·q₂ + θ²·q₃)]`, θ = (t − t_prev)/h ∈ [0, 1].
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -985,7 +1049,8 @@ impl<const N: usize> DenseStep<N> {
     #[inline]
     pub fn eval_component(&self, i: usize, theta: f64) -> f64 {
         let th1 = 1.0 - theta;
-        th1 * self.y_prev[i] + theta * (self.y[i] + th1 * (self.q1[i] + theta * (self.q2[i] + theta * self.q3[i])))
+        th1 * self.y_prev[i]
+            + theta * (self.y[i] + th1 * (self.q1[i] + theta * (self.q2[i] + theta * self.q3[i])))
     }
 }
 

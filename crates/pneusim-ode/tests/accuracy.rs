@@ -177,7 +177,8 @@ fn dense_output_local_order() {
         let errs: Vec<f64> = hs
             .iter()
             .map(|&h| {
-                let mut s = Rosenbrock::new(0.0, [1.0, 0.0, 0.0, 1.0], Tolerances::uniform(0.0, 1.0), options(m));
+                let mut s =
+                    Rosenbrock::new(0.0, [1.0, 0.0, 0.0, 1.0], Tolerances::uniform(0.0, 1.0), options(m));
                 s.step_fixed(&Kepler, h).unwrap();
                 max_abs_diff(&s.interpolate(0.5 * h), &Kepler::exact(0.5 * h))
             })
