@@ -312,8 +312,19 @@ where
             }
         }
         let mut consider = |g0: f64, g1: f64, ev: Event, g: &dyn Fn(&[f64; N]) -> f64, ties_win: bool| {
-            if g0 < 0.0 && g1 >= 0.0 {
-                let te = locate_root(|t| g(&self.ode.interpolate(t)), t0, g0, t1, g1, EVENT_TIME_TOLERANCE);
+            let gt = |t: f64| g(&self.ode.interpolate(t));
+            let bracket = if g0 < 0.0 && g1 >= 0.0 {
+                Some((t0, g0, t1, g1))
+            } else if g0 == 0.0 && g1 > 0.0 {
+                // The step starts on the boundary, where a reset put the state (x = L and v = 0
+                // after a release, v = 0 after a stick): a crossing if the trajectory went to
+                // the negative side first and came back within the step.
+                return_bracket(&gt, t0, t1, g1)
+            } else {
+                None
+            };
+            if let Some((a, ga, b, gb)) = bracket {
+                let te = locate_root(gt, a, ga, b, gb, EVENT_TIME_TOLERANCE);
                 if first.is_none_or(|(tf, _)| te < tf || (ties_win && te == tf)) {
                     first = Some((te, ev));
                 }
@@ -399,22 +410,45 @@ where
     }
 }
 
-/// Checks that a state is finite with positive pressures (and temperatures).
+/// For an event function `g` that is 0 at the start `t0` of a step and positive at its end
+/// `t1`: the first bracket (a, g(a) < 0, b, g(b) ≥ 0) of a return to g ≥ 0 after an excursion
+/// to g < 0, from the dense output at points that crowd toward `t0` (an excursion after a
+/// release may last a tiny part of a long step) and then spread evenly over the step; `None`
+/// if no point is negative (the trajectory left the boundary on its positive side).
+fn return_bracket(g: &dyn Fn(f64) -> f64, t0: f64, t1: f64, g1: f64) -> Option<(f64, f64, f64, f64)> {
+    const EVEN: usize = 16;
+    let h = t1 - t0;
+    let crowded = (1..=10).rev().map(|k| t0 + h * 0.5f64.powi(4 * k));
+    let even = (1..EVEN).map(|j| t0 + h * j as f64 / EVEN as f64);
+    let mut negative: Option<(f64, f64)> = None;
+    for t in crowded.chain(even).chain(std::iter::once(t1)) {
+        let gt = if t == t1 { g1 } else { g(t) };
+        match negative {
+            None if gt < 0.0 => negative = Some((t, gt)),
+            Some((a, ga)) if gt >= 0.0 => return Some((a, ga, t, gt)),
+            _ => {}
+        }
+    }
+    None
+}
+
+/// Checks that a state is finite with positive pressures (and temperatures). The chamber
+/// pressures come first: without tubes the tube pressures read as the chambers' own.
 pub(crate) fn check_state(s: &State, t: f64) -> Result<(), Error> {
     let all = [s.x, s.v, s.p1, s.p2, s.t1, s.t2, s.spool, s.spool_rate, s.tube_p1, s.tube_p2, s.bristle];
     if !all.iter().all(|v| v.is_finite()) {
         return Err(Error::NonPhysicalState { t, what: format!("non-finite state {s:?}") });
     }
-    if s.tube_p1 <= 0.0 || s.tube_p2 <= 0.0 {
-        return Err(Error::NonPhysicalState {
-            t,
-            what: format!("non-positive tube pressure p_t1 = {} Pa, p_t2 = {} Pa", s.tube_p1, s.tube_p2),
-        });
-    }
     if s.p1 <= 0.0 || s.p2 <= 0.0 {
         return Err(Error::NonPhysicalState {
             t,
             what: format!("non-positive pressure p1 = {} Pa, p2 = {} Pa", s.p1, s.p2),
+        });
+    }
+    if s.tube_p1 <= 0.0 || s.tube_p2 <= 0.0 {
+        return Err(Error::NonPhysicalState {
+            t,
+            what: format!("non-positive tube pressure p_t1 = {} Pa, p_t2 = {} Pa", s.tube_p1, s.tube_p2),
         });
     }
     if s.t1 <= 0.0 || s.t2 <= 0.0 {

@@ -4,12 +4,13 @@
 
 use pneusim_core::load::STANDARD_GRAVITY;
 use pneusim_core::model::{Actuator, Mode, State};
-use pneusim_core::params::{FrictionModel, Initial, Scenario};
+use pneusim_core::params::{Command, FrictionModel, Initial, Scenario, Trigger};
+use pneusim_core::run::run;
 use pneusim_core::simulation::{OutputGrid, PositionWatch, Simulation, Stop};
 use pneusim_core::valve::{PortConnection, ValveCommand};
 
 mod common;
-use common::{BAR, assert_close, lossless, sim};
+use common::{BAR, assert_close, lossless, sim, tight};
 
 /// No friction, no leakage, chambers so large that the gas hardly pushes: a free mass.
 fn frictionless(position: f64, velocity: f64) -> Scenario {
@@ -249,4 +250,36 @@ fn static_friction_below_coulomb_is_rejected_naming_the_key() {
     // With the smooth law the key is unused and not checked against F_C.
     s.params.load.friction_model = FrictionModel::Smooth;
     assert_eq!(s.validate(), Ok(()));
+}
+
+/// The full stroke of the paper with more friction: the air compressed in chamber 2 releases
+/// the piston the moment it reaches the right stop, but the exhausting chamber lets the force
+/// turn back before the piston has moved a micrometre. That return, inside one long step from
+/// a state on the boundary (x = L, v = 0), is still an event: with Stribeck friction v comes
+/// back through 0 (stick or reverse), then the impact; with the smooth law the impact. The
+/// piston never leaves [0, L] and ends at the stop, as with tight tolerances.
+#[test]
+fn a_return_within_the_first_step_after_a_release_is_not_missed() {
+    for friction in [FrictionModel::Stribeck, FrictionModel::Smooth] {
+        let mut s = Scenario::default();
+        s.params.load.friction_model = friction;
+        s.params.load.coulomb_friction = 20.0;
+        s.params.load.static_friction = 30.0;
+        s.simulation.duration = 0.2;
+        s.commands.push(Command { trigger: Trigger::Time(0.0), action: ValveCommand::Spool(1.0) });
+        let out = run(&s).unwrap_or_else(|e| panic!("{friction:?}: {e}"));
+        let reference = run(&tight(s.clone())).unwrap();
+        let (x, x_ref) = (out.trace.column("x").unwrap(), reference.trace.column("x").unwrap());
+        let stroke = s.params.cylinder.stroke;
+        let outside = x.iter().copied().fold(0.0f64, |m, x| m.max(x - stroke).max(-x));
+        let deviation = x.iter().zip(x_ref).fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+        println!(
+            "{friction:?}: {} mode changes, largest excursion beyond the stroke {outside:e} m, \
+             largest |x − x_tight| {deviation:e} m",
+            out.statistics.mode_changes
+        );
+        assert!(outside <= 0.0, "{friction:?}: x left [0, L] by {outside} m");
+        assert_eq!(*x.last().unwrap(), stroke, "{friction:?}: not at the stop at the end");
+        assert!(deviation < 1e-5 * stroke, "{friction:?}: |x − x_tight| = {deviation} m");
+    }
 }
