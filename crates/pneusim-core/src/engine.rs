@@ -22,6 +22,9 @@ pub(crate) struct Phase<'a> {
     /// Spool command u ∈ [−1, 1] the spool follows (second-order valve dynamics only; with
     /// ideal dynamics `openings` already hold its effect).
     pub spool_command: f64,
+    /// With a spool rate limit: the sign ±1 of the spool acceleration held in this phase, the
+    /// branch of the limit (crate::spool::rate_limited).
+    pub spool_push: f64,
     /// Sliding direction d = ±1 of a free piston, for the Stribeck friction (model-reference.md §15.3;
     /// unused by the smooth law).
     pub direction: f64,
@@ -89,7 +92,7 @@ impl<const N: usize> OdeSystem<N> for Phase<'_> {
             self.actuator.derivatives_sliding(&s, &openings, &self.regimes, self.mode, self.direction);
         if layout.spool {
             (d.spool, d.spool_rate) =
-                self.actuator.spool.derivatives(s.spool, s.spool_rate, self.spool_command);
+                self.actuator.spool.derivatives(s.spool, s.spool_rate, self.spool_command, self.spool_push);
         }
         if let Some(tube) = &self.actuator.tube {
             // The tube nodes between valve and chambers (crate::tube).
@@ -185,6 +188,8 @@ pub(crate) enum Event {
     Stick,
     /// The spool reaches an end of its stroke, |s| = 1 (second-order valve dynamics).
     SpoolStop,
+    /// The spool acceleration changes sign, a kink of the rate limit (crate::spool::rate_limited).
+    SpoolPush,
     /// The piston crosses a cushion boundary (model-reference.md §17.4): root `index` of
     /// [`crate::cushion::Cushion::roots`] (0 enter 1, 1 leave 1, 2 enter 2, 3 leave 2).
     Cushion(usize),
@@ -373,6 +378,13 @@ where
             let i = layout.spool_index();
             consider(y0[i] - 1.0, y1[i] - 1.0, Event::SpoolStop, &|y| y[i] - 1.0, false);
             consider(-1.0 - y0[i], -1.0 - y1[i], Event::SpoolStop, &|y| -1.0 - y[i], false);
+            let spool = &phase.actuator.spool;
+            if spool.is_rate_limited() {
+                // g = −push·a: the acceleration turns against the branch held.
+                let (u, push) = (phase.spool_command, phase.spool_push);
+                let g = |y: &[f64; N]| -push * spool.acceleration(y[i], y[i + 1], u);
+                consider(g(&y0), g(&y1), Event::SpoolPush, &g, false);
+            }
         }
         for (i, w) in watches.iter().enumerate() {
             consider(w.g(y0[0]), w.g(y1[0]), Event::Watch(i), &|y| w.g(y[0]), true);

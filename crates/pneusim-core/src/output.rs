@@ -170,32 +170,43 @@ impl Segment {
 ///
 /// This fills most of a run's output and is written so that it vectorises: the index is an
 /// i32 (packed i32 → f64 conversion exists on every x86-64, unlike i64 or u64; one step
-/// holds far fewer than 2³¹ output instants). On x86-64 processors with AVX2 the same code
-/// is compiled a second time for four lanes instead of two; it uses no fused multiply-add,
-/// so both versions give the same numbers bit for bit.
+/// holds far fewer than 2³¹ output instants). On x86-64 processors with AVX2 and fused
+/// multiply-add the same code is compiled again for four lanes with each `x·y + z` fused
+/// (one rounding instead of two; eight AVX-512 lanes measured slower); elsewhere each is a
+/// multiply then an add.
 #[inline]
 fn append_quartic(column: &mut Vec<f64>, n: usize, a: f64, b: f64, c: [f64; 5]) {
     let n = i32::try_from(n).expect("fewer than 2^31 output instants in one step");
     #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx2") {
-        // SAFETY: the processor supports AVX2, checked just above.
-        unsafe { append_quartic_avx2(column, n, a, b, c) };
-        return;
+    {
+        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
+            // SAFETY: the processor supports AVX2 and FMA, checked just above.
+            unsafe { append_quartic_avx2(column, n, a, b, c) };
+            return;
+        }
     }
-    append_quartic_lanes(column, n, a, b, c);
+    append_quartic_lanes(column, n, a, b, c, |x, y, z| x * y + z);
 }
 
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
+#[target_feature(enable = "avx2,fma")]
 fn append_quartic_avx2(column: &mut Vec<f64>, n: i32, a: f64, b: f64, c: [f64; 5]) {
-    append_quartic_lanes(column, n, a, b, c);
+    append_quartic_lanes(column, n, a, b, c, f64::mul_add);
 }
 
+/// The kernel, with `madd(x, y, z)` = x·y + z fused or not.
 #[inline(always)]
-fn append_quartic_lanes(column: &mut Vec<f64>, n: i32, a: f64, b: f64, c: [f64; 5]) {
+fn append_quartic_lanes(
+    column: &mut Vec<f64>,
+    n: i32,
+    a: f64,
+    b: f64,
+    c: [f64; 5],
+    madd: impl Fn(f64, f64, f64) -> f64,
+) {
     column.extend((0..n).map(|j| {
-        let th = a + f64::from(j) * b;
-        c[0] + th * (c[1] + th * (c[2] + th * (c[3] + th * c[4])))
+        let th = madd(f64::from(j), b, a);
+        madd(th, madd(th, madd(th, madd(th, c[4], c[3]), c[2]), c[1]), c[0])
     }));
 }
 
@@ -214,17 +225,24 @@ mod tests {
     }
 
     #[test]
-    fn both_quartic_kernels_give_the_same_numbers() {
-        // The AVX2 version (where the processor has it) and the portable one.
+    fn the_quartic_kernels_evaluate_the_polynomial() {
+        // Whichever kernel this processor takes, and both formulas, against Horner's rule.
         let c = [1.5e5, -2.0e3, 3.7e2, -1.1e1, 2.3];
-        let (mut fast, mut portable) = (Vec::new(), Vec::new());
-        append_quartic(&mut fast, 1001, 0.013, 9.87e-4, c);
-        append_quartic_lanes(&mut portable, 1001, 0.013, 9.87e-4, c);
-        assert_eq!(fast, portable);
-        for (j, &y) in portable.iter().enumerate() {
+        let (mut taken, mut fused, mut plain) = (Vec::new(), Vec::new(), Vec::new());
+        append_quartic(&mut taken, 1001, 0.013, 9.87e-4, c);
+        append_quartic_lanes(&mut fused, 1001, 0.013, 9.87e-4, c, f64::mul_add);
+        append_quartic_lanes(&mut plain, 1001, 0.013, 9.87e-4, c, |x, y, z| x * y + z);
+        assert_eq!(taken.len(), 1001);
+        for j in 0..1001 {
             let th = 0.013 + j as f64 * 9.87e-4;
             let want = c[0] + th * (c[1] + th * (c[2] + th * (c[3] + th * c[4])));
-            assert_eq!(y, want, "θ_{j}");
+            assert_eq!(plain[j], want, "θ_{j}, multiply then add");
+            assert!((fused[j] - want).abs() <= 1e-15 * want.abs(), "θ_{j}, fused: {} vs {want}", fused[j]);
+            assert!(taken[j] == fused[j] || taken[j] == plain[j], "θ_{j}: {} is neither formula", taken[j]);
+        }
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
+            assert_eq!(taken, fused, "AVX2 + FMA kernel");
         }
     }
 }

@@ -85,6 +85,9 @@ pub struct Simulation {
     stuck_position: f64,
     /// Spool command u the spool follows (second-order valve dynamics, [`crate::spool`]).
     spool_command: f64,
+    /// With a spool rate limit, the sign ±1 of the spool acceleration: the branch of the
+    /// limit held until the acceleration changes sign ([`crate::spool::rate_limited`]).
+    spool_push: f64,
     /// Which chambers are cushioned now (model-reference.md §17.4).
     cushion: crate::cushion::Active,
     /// The branch of the flow law each valve path is on ([`crate::regime`]).
@@ -133,6 +136,7 @@ impl Simulation {
         let (direction, stuck_position) = (actuator.slide_direction(&state, 0.0), state.x);
         let cushion = actuator.cushion.active_at(state.x);
         let regimes = actuator.regimes(&state);
+        let spool_push = actuator.spool.push(state.spool, state.spool_rate, 0.0);
         Ok(Simulation {
             actuator,
             engine,
@@ -143,6 +147,7 @@ impl Simulation {
             direction,
             stuck_position,
             spool_command: 0.0,
+            spool_push,
             cushion,
             regimes,
         })
@@ -152,6 +157,7 @@ impl Simulation {
     /// its pressures are on.
     fn restart(&mut self, t: f64, s: &State) {
         self.regimes = self.actuator.regimes(s);
+        self.spool_push = self.actuator.spool.push(s.spool, s.spool_rate, self.spool_command);
         self.engine.restart(t, s);
     }
 
@@ -283,6 +289,7 @@ impl Simulation {
                 mode: self.mode,
                 direction: self.direction,
                 spool_command: self.spool_command,
+                spool_push: self.spool_push,
                 cushion: self.cushion,
                 regimes: self.regimes,
             };
@@ -362,6 +369,11 @@ impl Simulation {
                     // The spool hits an end of its stroke: s = ±1, ṡ = 0 (crate::spool).
                     let spool = ye.spool.clamp(-1.0, 1.0).signum();
                     self.restart(te, &State { spool, spool_rate: 0.0, ..ye });
+                }
+                Event::SpoolPush => {
+                    // The spool acceleration changes sign: the other branch of the rate limit.
+                    self.engine.restart(te, &ye);
+                    self.spool_push = -self.spool_push;
                 }
                 Event::Stick => {
                     // v = 0 while sliding (model-reference.md §15.3): stuck if |F_net| ≤ F_S, else the

@@ -122,14 +122,40 @@ impl Spool {
         }
     }
 
-    /// (ds/dt, dṡ/dt) = (ṡ, ω_n²·(u − s) − 2ζ·ω_n·ṡ) for spool position `s` [–], rate
-    /// `rate` [1/s] and command `u` [–]; with a rate limit the acceleration goes through
-    /// [`rate_limited`] (model-reference.md §17.2).
+    /// The spool acceleration before any rate limit, a = ω_n²·(u − s) − 2ζ·ω_n·ṡ [1/s²], for
+    /// spool position `s` [–], rate `rate` [1/s] and command `u` [–].
     #[inline]
-    pub fn derivatives(&self, s: f64, rate: f64, u: f64) -> (f64, f64) {
+    pub fn acceleration(&self, s: f64, rate: f64, u: f64) -> f64 {
         let w = self.omega;
-        let a = w * w * (u - s) - 2.0 * self.damping_ratio * w * rate;
-        if self.max_rate.is_finite() { (rate, rate_limited(a, rate, self.max_rate)) } else { (rate, a) }
+        w * w * (u - s) - 2.0 * self.damping_ratio * w * rate
+    }
+
+    /// Whether the rate limit has a kink to watch: a finite ṡ_max.
+    pub fn is_rate_limited(&self) -> bool {
+        self.max_rate.is_finite()
+    }
+
+    /// (ds/dt, dṡ/dt) = (ṡ, a) for spool position `s` [–], rate `rate` [1/s] and command `u`
+    /// [–]; with a rate limit, a goes through [`rate_limited`] on the branch `push` = sign of
+    /// a that the driver holds within a step (model-reference.md §17.2).
+    #[inline]
+    pub fn derivatives(&self, s: f64, rate: f64, u: f64, push: f64) -> (f64, f64) {
+        let a = self.acceleration(s, rate, u);
+        if self.is_rate_limited() { (rate, rate_limited(a, push, rate, self.max_rate)) } else { (rate, a) }
+    }
+
+    /// The sign ±1 of the acceleration a at (s, ṡ) under command u: the branch of the rate
+    /// limit a step starts on. Where a = 0 it is the sign a is about to take, that of
+    /// da/dt = −ω_n²·ṡ (+1 for a spool at rest in equilibrium, where a stays 0).
+    pub fn push(&self, s: f64, rate: f64, u: f64) -> f64 {
+        let a = self.acceleration(s, rate, u);
+        if a != 0.0 {
+            a.signum()
+        } else if rate != 0.0 {
+            -rate.signum()
+        } else {
+            1.0
+        }
     }
 }
 
@@ -141,12 +167,17 @@ impl Spool {
 /// s̈ = a·(1 − (ṡ/ṡ_max)²)   if a·ṡ > 0,      s̈ = a   otherwise
 /// ```
 ///
-/// Continuous and Lipschitz in (s, ṡ) (both branches agree at a = 0 and at ṡ = 0), so the
-/// solver needs no extra event; |ṡ| = ṡ_max is reached only asymptotically, never crossed (a
-/// trial state beyond it is pushed back, the factor being negative there).
+/// Continuous in (s, ṡ) (both branches agree at a = 0 and at ṡ = 0), but its slope jumps
+/// where a changes sign at |ṡ| near ṡ_max (from ≈ 0 to 1 in a). So the sign of a is held
+/// fixed within a solver step, `push` = ±1 (the branch is limited where `push`·ṡ > 0, the
+/// analytic continuation of each branch across a = 0), and the driver ends the step where a
+/// changes sign, as it does for the branches of the flow law. Across ṡ = 0 the two branches
+/// agree in value and slope, so that needs no event. |ṡ| = ṡ_max is reached only
+/// asymptotically, never crossed (a trial state beyond it is pushed back, the factor being
+/// negative there).
 #[inline]
-pub fn rate_limited(a: f64, rate: f64, max_rate: f64) -> f64 {
-    if a * rate > 0.0 {
+pub fn rate_limited(a: f64, push: f64, rate: f64, max_rate: f64) -> f64 {
+    if push * rate > 0.0 {
         let r = rate / max_rate;
         a * (1.0 - r * r)
     } else {

@@ -64,9 +64,52 @@ fn a_full_stroke_takes_at_least_two_over_the_rate_and_the_rate_stays_below_it() 
 #[test]
 fn rate_limit_law_is_continuous_and_passes_braking() {
     use pneusim_core::spool::rate_limited;
-    assert_eq!(rate_limited(-3.0, 2.0, 5.0), -3.0, "braking passes unchanged");
-    assert_eq!(rate_limited(3.0, 0.0, 5.0), 3.0);
-    assert_eq!(rate_limited(3.0, 5.0, 5.0), 0.0, "no speeding up at the limit");
-    assert!(rate_limited(3.0, 6.0, 5.0) < 0.0, "pushed back beyond the limit");
-    assert!((rate_limited(1e-12, 4.0, 5.0) - rate_limited(-1e-12, 4.0, 5.0)).abs() < 1e-11);
+    // rate_limited(a, push, ṡ, ṡ_max) on the branch push = sign of a.
+    assert_eq!(rate_limited(-3.0, -1.0, 2.0, 5.0), -3.0, "braking passes unchanged");
+    assert_eq!(rate_limited(3.0, 1.0, 0.0, 5.0), 3.0);
+    assert_eq!(rate_limited(3.0, 1.0, 5.0, 5.0), 0.0, "no speeding up at the limit");
+    assert!(rate_limited(3.0, 1.0, 6.0, 5.0) < 0.0, "pushed back beyond the limit");
+    assert!((rate_limited(1e-12, 1.0, 4.0, 5.0) - rate_limited(-1e-12, -1.0, 4.0, 5.0)).abs() < 1e-11);
+    // Within a step a branch continues across a = 0: the limited one keeps its factor.
+    assert_eq!(rate_limited(-2.0, 1.0, 2.5, 5.0), -1.5);
+    assert_eq!(rate_limited(2.0, -1.0, 4.0, 5.0), 2.0);
+}
+
+/// A spool driven toward +1 at its rate limit and reversed to −1 at 0.05 s: it runs at
+/// ṡ ≈ −ṡ_max into the stop at −1, and where it starts to brake before the stop the
+/// acceleration changes sign at |ṡ| ≈ ṡ_max, where the slope of the limited law jumps from
+/// ≈ 0 to 1.
+fn reversed() -> Scenario {
+    use pneusim_core::params::{Command, Trigger};
+    let mut s = limited(5.0);
+    s.simulation.duration = 0.4;
+    s.initial.p1 = 1e5;
+    s.initial.p2 = 6e5;
+    s.commands = vec![
+        Command { trigger: Trigger::Time(0.0), action: ValveCommand::Spool(1.0) },
+        Command { trigger: Trigger::Time(0.05), action: ValveCommand::Spool(-1.0) },
+    ];
+    s
+}
+
+#[test]
+fn the_sign_changes_of_the_spool_acceleration_are_located() {
+    // Every column at the default accuracy within 1e-4 of its range of a 1e-10 solution
+    // (with the sign of a held within a step and its changes located; a kink left to the
+    // step-size control gave 5.9e-4 on spool_rate here).
+    let coarse = pneusim_core::run::run(&reversed()).unwrap();
+    let mut fine = reversed();
+    fine.simulation.rtol = 1e-10;
+    fine.simulation.atol = 1e-10;
+    let fine = pneusim_core::run::run(&fine).unwrap();
+    assert_eq!(coarse.trace.len(), fine.trace.len());
+    for column in &fine.trace.columns {
+        let want = &column.values;
+        let got = coarse.trace.column(column.name).unwrap();
+        let range = want.iter().cloned().fold(f64::NEG_INFINITY, f64::max)
+            - want.iter().cloned().fold(f64::INFINITY, f64::min);
+        let worst = got.iter().zip(want).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max) / range;
+        println!("{}: worst deviation {worst:.2e} of range {range:e}", column.name);
+        assert!(worst <= 1e-4, "{}: {worst:e} of range", column.name);
+    }
 }
