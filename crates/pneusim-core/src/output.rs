@@ -32,11 +32,16 @@ impl OutputGrid {
 
     /// The times of the first `n` instants, [`OutputGrid::time`] of 0 … n − 1.
     pub fn times(&self, n: usize) -> Vec<f64> {
-        match i32::try_from(n) {
-            // The same numbers as `time`, from a conversion that vectorises (i32 → f64).
-            Ok(n) => (0..n).map(|k| f64::from(k) * self.interval).collect(),
-            Err(_) => (0..n).map(|k| self.time(k)).collect(),
+        let Ok(n) = i32::try_from(n) else {
+            return (0..n).map(|k| self.time(k)).collect();
+        };
+        // The same numbers as `time`, from a conversion that vectorises (i32 → f64).
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the processor supports AVX2, checked just above.
+            return unsafe { times_avx2(n, self.interval) };
         }
+        times_lanes(n, self.interval)
     }
 
     /// The time of the last instant, round(duration/Δ)·Δ.
@@ -166,6 +171,48 @@ impl Segment {
     }
 }
 
+/// k·Δ for k = 0 … n − 1 (one multiplication each: the same numbers in every lane width).
+#[inline(always)]
+fn times_lanes(n: i32, interval: f64) -> Vec<f64> {
+    (0..n).map(|k| f64::from(k) * interval).collect()
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn times_avx2(n: i32, interval: f64) -> Vec<f64> {
+    times_lanes(n, interval)
+}
+
+/// The cylinder force [`crate::model::cylinder_force`] at every sample of the pressure
+/// columns `p1`, `p2` with `areas` = (A1, A2); on x86-64 processors with AVX2 compiled for
+/// four lanes (a multiplication and a subtraction: the same numbers in every lane width).
+pub fn force_column(p1: &[f64], p2: &[f64], areas: (f64, f64)) -> Vec<f64> {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the processor supports AVX2, checked just above.
+        return unsafe { force_column_avx2(p1, p2, areas) };
+    }
+    force_column_lanes(p1, p2, areas)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn force_column_avx2(p1: &[f64], p2: &[f64], areas: (f64, f64)) -> Vec<f64> {
+    force_column_lanes(p1, p2, areas)
+}
+
+#[inline(always)]
+fn force_column_lanes(p1: &[f64], p2: &[f64], (a1, a2): (f64, f64)) -> Vec<f64> {
+    use crate::model::cylinder_force;
+    // One loop per case of cylinder_force, so that each vectorises.
+    let pairs = p1.iter().zip(p2);
+    if a1 == a2 {
+        pairs.map(|(&p1, &p2)| cylinder_force(p1, p2, a1, a1)).collect()
+    } else {
+        pairs.map(|(&p1, &p2)| cylinder_force(p1, p2, a1, a2)).collect()
+    }
+}
+
 /// Appends c0 + θ·(c1 + θ·(c2 + θ·(c3 + θ·c4))) at θ_j = a + j·b, j = 0 … n − 1, to `column`.
 ///
 /// This fills most of a run's output and is written so that it vectorises: the index is an
@@ -221,6 +268,19 @@ mod tests {
         assert_eq!(times.len(), 7001);
         for (k, &t) in times.iter().enumerate() {
             assert_eq!(t, grid.time(k), "instant {k}");
+        }
+    }
+
+    #[test]
+    fn the_force_column_is_the_cylinder_force() {
+        let p1: Vec<f64> = (0..1003).map(|k| 1e5 + 517.3 * k as f64).collect();
+        let p2: Vec<f64> = (0..1003).map(|k| 6e5 - 311.9 * k as f64).collect();
+        for areas in [(4.9e-4, 4.9e-4), (4.9e-4, 4.4e-4)] {
+            let f = force_column(&p1, &p2, areas);
+            assert_eq!(f.len(), 1003);
+            for k in 0..1003 {
+                assert_eq!(f[k], crate::model::cylinder_force(p1[k], p2[k], areas.0, areas.1), "sample {k}");
+            }
         }
     }
 

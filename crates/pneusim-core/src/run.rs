@@ -75,13 +75,7 @@ pub fn run(scenario: &Scenario) -> Result<RunOutput, Error> {
 /// states on `grid`; force = p1·A1 − p2·A2 with `areas` = (A1, A2) (model-reference.md §17.1).
 fn trace_of(states: Vec<Vec<f64>>, layout: Layout, grid: &OutputGrid, areas: (f64, f64)) -> Trace {
     let t = grid.times(states[0].len());
-    // One loop per case of crate::model::cylinder_force, so that each vectorises.
-    let (p1, p2) = (&states[2], &states[3]);
-    let force = if areas.0 == areas.1 {
-        p1.iter().zip(p2).map(|(&p1, &p2)| crate::model::cylinder_force(p1, p2, areas.0, areas.0)).collect()
-    } else {
-        p1.iter().zip(p2).map(|(&p1, &p2)| crate::model::cylinder_force(p1, p2, areas.0, areas.1)).collect()
-    };
+    let force = crate::output::force_column(&states[2], &states[3], areas);
     let mut states = states.into_iter();
     let mechanical: Vec<Vec<f64>> = states.by_ref().take(4).collect();
     let layout_columns = layout.columns();
