@@ -24,15 +24,32 @@ use crate::params::Load;
 pub fn smooth(v: f64, load: &Load) -> f64 {
     let z = v / load.coulomb_smoothing_velocity;
     // tanh(z) rounds to ±1 for |z| > 19.1; skip the call on the fast strokes.
-    let smooth = if z.abs() > 20.0 { z.signum() } else { z.tanh() };
+    let smooth = if z.abs() > 20.0 { z.signum() } else { tanh(z) };
     load.viscous_friction * v + load.coulomb_friction * smooth
+}
+
+/// tanh(z) from one exponential, sign(z)·(1 − 2/(e^{2|z|} + 1)): within a few 1e-16 of
+/// `f64::tanh` in absolute terms (not relative ones for |z| ≪ 1, where the friction force
+/// F_C·tanh(z) is itself ≪ F_C), at about half the cost of the libm tanh, which goes through
+/// expm1 (this runs in every right-hand side of a piston near rest).
+#[inline]
+fn tanh(z: f64) -> f64 {
+    let a = 1.0 - 2.0 / ((2.0 * z.abs()).exp() + 1.0);
+    a.copysign(z)
+}
+
+/// sech²(z) = 1/cosh²(z) = 4e/(e + 1)² with e = e^{2|z|}, from one exponential.
+#[inline]
+fn sech2(z: f64) -> f64 {
+    let e = (2.0 * z.abs()).exp();
+    4.0 * e / ((e + 1.0) * (e + 1.0))
 }
 
 /// dF_f/dv of [`smooth`]: c_v + F_C/v_s·sech²(v/v_s) [N·s/m].
 #[inline]
 pub fn smooth_slope(v: f64, load: &Load) -> f64 {
     let z = v / load.coulomb_smoothing_velocity;
-    let sech2 = if z.abs() > 20.0 { 0.0 } else { 1.0 / z.cosh().powi(2) };
+    let sech2 = if z.abs() > 20.0 { 0.0 } else { sech2(z) };
     load.viscous_friction + load.coulomb_friction / load.coulomb_smoothing_velocity * sech2
 }
 
@@ -59,6 +76,30 @@ pub fn stribeck_slope(v: f64, direction: f64, load: &Load) -> f64 {
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn tanh_from_one_exponential_is_tanh_to_rounding() {
+        let mut worst = 0.0f64;
+        for k in -200_000..=200_000 {
+            let z = k as f64 * 1e-4;
+            let (got, want) = (super::tanh(z), z.tanh());
+            worst = worst.max((got - want).abs());
+            assert!(got.abs() <= 1.0 && got.signum() == want.signum() || got == 0.0, "tanh({z}) = {got}");
+        }
+        println!("worst |tanh − libm tanh| = {worst:e}");
+        assert!(worst <= 4e-16, "{worst:e}");
+        assert_eq!(super::tanh(0.0), 0.0);
+        assert_eq!(super::tanh(20.0), 1.0);
+    }
+
+    #[test]
+    fn sech2_from_one_exponential_is_one_over_cosh_squared() {
+        for k in -20_000..=20_000 {
+            let z = k as f64 * 1e-3;
+            let (got, want) = (super::sech2(z), 1.0 / z.cosh().powi(2));
+            assert!((got - want).abs() <= 1e-15 * want, "sech²({z}) = {got}, 1/cosh² = {want}");
+        }
+    }
+
     use super::*;
     use crate::params::ActuatorParams;
 
