@@ -135,6 +135,13 @@ pub fn run_all(inputs: &[Input]) -> Result<Vec<RunOutput>, Failure> {
             r.statistics.rhs_evaluations,
             start.elapsed().as_secs_f64() * 1e3
         );
+        if let Some(f) = &r.refinement {
+            let unit = r.trace.columns.iter().find(|c| c.name == f.column).map_or("", |c| c.unit);
+            eprintln!(
+                "      {} varies by only {:.4} {unit}: repeated with rtol = {:.2e}, atol = {:.2e} to resolve it to 1e-4 of its range",
+                f.column, f.range, f.rtol, f.atol
+            );
+        }
         out.push(r);
     }
     Ok(out)

@@ -678,10 +678,33 @@ impl Actuator {
     /// full spool stroke 1 and ω_n·1 for the spool rate), used to scale the absolute
     /// tolerance; in the order of [`Actuator::layout`] (`N` = its length).
     pub fn state_scales<const N: usize>(&self) -> [f64; N] {
+        if N == self.layout().len() {
+            self.layout().vector(&self.scale_state())
+        } else {
+            let (ps, t, stroke) = self.scale_basis();
+            let all = [stroke, 1.0, ps, ps, t, t];
+            std::array::from_fn(|i| all[i])
+        }
+    }
+
+    /// [`Actuator::state_scales`] as a vector of the layout's length.
+    pub fn state_scale_vector(&self) -> Vec<f64> {
+        let mut y = vec![0.0; self.layout().len()];
+        self.layout().write(&self.scale_state(), &mut y);
+        y
+    }
+
+    /// (pressure, temperature, length) scales: the higher source pressure, the gas
+    /// temperature, the stroke.
+    fn scale_basis(&self) -> (f64, f64, f64) {
         let ps = self.params.sources.supply_pressure.max(self.params.sources.exhaust_pressure);
-        let t = self.params.gas.temperature;
-        let stroke = self.params.cylinder.stroke;
-        let scales = State {
+        (ps, self.params.gas.temperature, self.params.cylinder.stroke)
+    }
+
+    /// The scale of every state, as a [`State`].
+    fn scale_state(&self) -> State {
+        let (ps, t, stroke) = self.scale_basis();
+        State {
             x: stroke,
             v: 1.0,
             p1: ps,
@@ -695,12 +718,6 @@ impl Actuator {
             // presliding range F_S/σ0 (LuGre)
             bristle: self.params.load.static_friction.max(self.params.load.coulomb_friction).max(1e-3)
                 / self.params.load.bristle_stiffness,
-        };
-        if N == self.layout().len() {
-            self.layout().vector(&scales)
-        } else {
-            let all = [stroke, 1.0, ps, ps, t, t];
-            std::array::from_fn(|i| all[i])
         }
     }
 }

@@ -143,6 +143,18 @@ impl Segment {
         s
     }
 
+    /// The states at the two ends of the segment's step (x, v pinned at a stop), in the order
+    /// of its layout (the first [`Segment::len`] entries).
+    pub fn ends(&self) -> [[f64; Layout::MAX_LEN]; 2] {
+        let mut ends = [self.y0, self.y1];
+        if let Some(x) = self.pinned {
+            for end in &mut ends {
+                (end[0], end[1]) = (x, 0.0);
+            }
+        }
+        ends
+    }
+
     /// Appends the states at the segment's instants to `columns` (one per state, each
     /// holding exactly the instants before this segment), one state component at a time so
     /// that each loop is a plain polynomial evaluation.

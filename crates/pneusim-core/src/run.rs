@@ -12,16 +12,138 @@ use crate::trace::{Column, Trace};
 pub struct RunOutput {
     /// The sampled columns t, x, v, p1, p2, force.
     pub trace: Trace,
-    /// Solver counters.
+    /// Solver counters (of the run that gave the trace).
     pub statistics: Statistics,
     /// For each command (file order), the time it fired, if it did.
     pub fired_at: Vec<Option<f64>>,
+    /// Set when the run was repeated with tighter tolerances because a column varied too
+    /// little for the scenario's own ([`Refinement`]).
+    pub refinement: Option<Refinement>,
 }
 
-/// Validates and runs `scenario`.
+/// A repeat of a run with tighter tolerances (MODEL.md §8 asks for errors below 1e-4 of each
+/// column's range).
+///
+/// The local error test bounds each step's error by about atol·scale + rtol·|y|, a bound set
+/// by the size of a column, not by how much it varies: a pressure that stays within 16 Pa of
+/// 6 bar gets errors of order 1 Pa at the default tolerances, 6 % of its range. So after a
+/// run, every state column (and the force) is checked, with its range and magnitude over the
+/// ends of the solver's steps: where [`ERROR_PER_BOUND`] times its
+/// bound w = atol·scale + rtol·max|y| exceeds [`RANGE_ACCURACY_PER_RTOL`]·rtol of its range R
+/// (1e-4 of R at the default rtol = 1e-6), the run is repeated once with rtol and atol
+/// multiplied by the smallest such ratio 100·rtol·R/(3·w) (and at most down to
+/// [`TIGHTEST_RTOL`]). Columns that do not vary at all (x and v of a piston held at a stop)
+/// need nothing.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Refinement {
+    /// The column that asked for the tightest tolerance.
+    pub column: &'static str,
+    /// Its range in the first run [its unit].
+    pub range: f64,
+    /// The tolerances of the repeated run.
+    pub rtol: f64,
+    /// Absolute tolerance of the repeated run (relative to each state's scale).
+    pub atol: f64,
+}
+
+/// Output errors are held below this many rtol of each column's range (100: 1e-4 at the
+/// default rtol = 1e-6, MODEL.md §8).
+pub const RANGE_ACCURACY_PER_RTOL: f64 = 100.0;
+
+/// The output error of a column, as a multiple of its bound atol·scale + rtol·max|y|, that a
+/// [`Refinement`] allows for (measured against 1e-10 solutions on columns that hardly vary:
+/// up to 1.4; 3 leaves a margin).
+pub const ERROR_PER_BOUND: f64 = 3.0;
+
+/// A [`Refinement`] tightens rtol to no less than this.
+pub const TIGHTEST_RTOL: f64 = 1e-10;
+
+/// Validates and runs `scenario`; repeats the run with tighter tolerances when a column varies
+/// too little for the scenario's tolerances to resolve ([`Refinement`]).
 pub fn run(scenario: &Scenario) -> Result<RunOutput, Error> {
     scenario.validate()?;
-    let sim_settings = &scenario.simulation;
+    let (rtol, atol) = (scenario.simulation.rtol, scenario.simulation.atol);
+    let (first, extremes) = run_with(scenario, rtol, atol)?;
+    let Some((column, range, factor)) = refinement_factor(&first.trace, &extremes, rtol, atol) else {
+        return Ok(first);
+    };
+    let factor = factor.max(TIGHTEST_RTOL / rtol);
+    if factor >= 1.0 {
+        // Already at the tightest tolerance a refinement would use.
+        return Ok(first);
+    }
+    let (rtol, atol) = (rtol * factor, atol * factor);
+    let (mut out, _) = run_with(scenario, rtol, atol)?;
+    out.refinement = Some(Refinement { column, range, rtol, atol });
+    Ok(out)
+}
+
+/// The factor f < 1 for rtol and atol that would bring each column's error bound below
+/// [`RANGE_ACCURACY_PER_RTOL`]·rtol of its range, with the column and range that need the
+/// smallest; `None` if every column is resolved already. `scales` are the state columns'
+/// scales (x, v, p1, p2, then the trace's columns after the force).
+fn refinement_factor(
+    trace: &Trace,
+    ends: &Extremes,
+    rtol: f64,
+    atol: f64,
+) -> Option<(&'static str, f64, f64)> {
+    let target = RANGE_ACCURACY_PER_RTOL * rtol;
+    let n = ends.scales.len();
+    // (trace column, range, error bound) of the state columns (trace columns 1–4, then 6 …)
+    // and of the force.
+    let mut bounds: Vec<(usize, f64, f64)> = Vec::with_capacity(n + 1);
+    for k in 0..n {
+        let column = if k < 4 { k + 1 } else { k + 2 };
+        let (lo, hi) = (ends.lo[k], ends.hi[k]);
+        bounds.push((column, hi - lo, atol * ends.scales[k] + rtol * lo.abs().max(hi.abs())));
+    }
+    let force_bound = ends.areas.0 * bounds[2].2 + ends.areas.1 * bounds[3].2;
+    bounds.push((5, ends.force.1 - ends.force.0, force_bound));
+    let mut worst: Option<(&'static str, f64, f64)> = None;
+    for (column, range, bound) in bounds {
+        if range > 0.0 && ERROR_PER_BOUND * bound > target * range {
+            let factor = target * range / (ERROR_PER_BOUND * bound);
+            if worst.is_none_or(|(_, _, f)| factor < f) {
+                worst = Some((trace.columns[column].name, range, factor));
+            }
+        }
+    }
+    worst
+}
+
+/// The smallest and largest value of each state and of the force over the ends of a run's
+/// steps (cheaper than a pass over every output sample, and as good a measure of each
+/// column's range for [`refinement_factor`]), with the states' scales and the piston areas.
+struct Extremes {
+    lo: [f64; Layout::MAX_LEN],
+    hi: [f64; Layout::MAX_LEN],
+    force: (f64, f64),
+    scales: Vec<f64>,
+    areas: (f64, f64),
+}
+
+impl Extremes {
+    fn new(scales: Vec<f64>, areas: (f64, f64)) -> Extremes {
+        let (lo, hi) = ([f64::INFINITY; Layout::MAX_LEN], [f64::NEG_INFINITY; Layout::MAX_LEN]);
+        Extremes { lo, hi, force: (f64::INFINITY, f64::NEG_INFINITY), scales, areas }
+    }
+
+    fn include(&mut self, segment: &crate::output::Segment) {
+        for end in segment.ends() {
+            let n = segment.len();
+            for ((lo, hi), &y) in self.lo.iter_mut().zip(&mut self.hi).zip(&end[..n]) {
+                (*lo, *hi) = (lo.min(y), hi.max(y));
+            }
+            let f = crate::model::cylinder_force(end[2], end[3], self.areas.0, self.areas.1);
+            self.force = (self.force.0.min(f), self.force.1.max(f));
+        }
+    }
+}
+
+/// Runs `scenario` (validated) with tolerances `rtol`, `atol`.
+fn run_with(scenario: &Scenario, rtol: f64, atol: f64) -> Result<(RunOutput, Extremes), Error> {
+    let sim_settings = &crate::params::SimulationSettings { rtol, atol, ..scenario.simulation };
     let mut sim = Simulation::new(&scenario.params, &scenario.initial, sim_settings)?;
     let mut grid = OutputGrid::new(sim_settings.duration, sim_settings.output_interval);
     let t_final = grid.end();
@@ -29,6 +151,7 @@ pub fn run(scenario: &Scenario) -> Result<RunOutput, Error> {
     // x, v, p1, p2 are appended segment by segment; t and force are derived at the end.
     let n = grid.last + 1;
     let layout = sim.actuator().layout();
+    let mut extremes = Extremes::new(sim.actuator().state_scale_vector(), areas);
     let mut states: Vec<Vec<f64>> = (0..layout.len()).map(|_| Vec::with_capacity(n)).collect();
     let commands = &scenario.commands;
     let mut fired_at: Vec<Option<f64>> = vec![None; commands.len()];
@@ -56,7 +179,10 @@ pub fn run(scenario: &Scenario) -> Result<RunOutput, Error> {
                 }
             }
         }
-        let stop = sim.integrate(t_next, &watches, &mut grid, |segment| segment.append_to(&mut states))?;
+        let stop = sim.integrate(t_next, &watches, &mut grid, |segment| {
+            segment.append_to(&mut states);
+            extremes.include(segment);
+        })?;
         let watch = match stop {
             Stop::Watch { index } => Some(watched[index]),
             Stop::Reached => None,
@@ -68,7 +194,7 @@ pub fn run(scenario: &Scenario) -> Result<RunOutput, Error> {
     }
     debug_assert_eq!(states[0].len(), n, "every output instant sampled");
     let trace = trace_of(states, layout, &grid, areas);
-    Ok(RunOutput { trace, statistics: sim.statistics(), fired_at })
+    Ok((RunOutput { trace, statistics: sim.statistics(), fired_at, refinement: None }, extremes))
 }
 
 /// The trace t, x, v, p1, p2, force (then T1, T2 on the energy level) from the sampled

@@ -82,3 +82,13 @@ fn preset_files_on_disk_are_the_embedded_ones() {
         assert_eq!(std::fs::read_to_string(&path).unwrap(), text, "{path}");
     }
 }
+
+#[test]
+fn the_presets_need_no_refinement_of_their_tolerances() {
+    // Their columns vary by far more than the tolerances resolve, so each runs once
+    // (pneusim_core::run::Refinement), and `pneusim bench` times one run of each.
+    for (name, text) in presets() {
+        let out = pneusim_core::run::run(&parse_scenario(text, name).unwrap()).unwrap();
+        assert!(out.refinement.is_none(), "{name}: {:?}", out.refinement);
+    }
+}

@@ -1,0 +1,64 @@
+//! Accuracy relative to each column's range (MODEL.md §8) when a column hardly varies: the run
+//! is repeated with tighter tolerances (`pneusim_core::run::Refinement`).
+
+use pneusim_core::params::{Command, Scenario, Trigger};
+use pneusim_core::run::{RunOutput, run};
+use pneusim_core::valve::ValveCommand;
+
+/// A piston pushed into its left stop (u = −1) with chamber 2 at the supply pressure: p2 dips
+/// by only 16 Pa below 6 bar (the leakage across the piston against the steep laminar branch
+/// of the open supply path), a range the default tolerances (errors of order 1 Pa) cannot
+/// resolve to 1e-4.
+fn held_at_supply() -> Scenario {
+    let mut s = Scenario::default();
+    s.params.cylinder.stroke = 0.2;
+    s.params.cylinder.bore = 0.016;
+    s.params.cylinder.dead_volume_1 = 2e-5;
+    s.params.valve.max_area = 2e-5;
+    s.params.valve.discharge_coefficient = 0.6;
+    s.params.valve.laminar_ratio = 0.9999;
+    s.params.load.viscous_friction = 0.0;
+    s.initial.p1 = 3e5;
+    s.initial.p2 = 6e5;
+    s.simulation.duration = 0.3;
+    s.commands = vec![Command { trigger: Trigger::Time(0.0), action: ValveCommand::Spool(-1.0) }];
+    s
+}
+
+/// The largest deviation of each column of `got` from `want`, relative to its range in `want`
+/// (columns that do not vary: relative to 1).
+fn deviations(got: &RunOutput, want: &RunOutput) -> Vec<(&'static str, f64, f64)> {
+    want.trace
+        .columns
+        .iter()
+        .map(|c| {
+            let ours = got.trace.column(c.name).unwrap();
+            let (lo, hi) =
+                c.values.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
+            let range = hi - lo;
+            let worst = ours.iter().zip(&c.values).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+            (c.name, range, if range > 0.0 { worst / range } else { worst })
+        })
+        .collect()
+}
+
+#[test]
+fn a_column_that_hardly_varies_is_resolved_to_1e_4_of_its_range() {
+    let s = held_at_supply();
+    let out = run(&s).unwrap();
+    let refinement = out.refinement.clone().expect("the run is repeated with tighter tolerances");
+    println!("{refinement:?}");
+    assert_eq!(refinement.column, "p2");
+    assert!(refinement.range > 10.0 && refinement.range < 30.0, "p2 range {} Pa", refinement.range);
+    assert!(refinement.rtol < 1e-8 && refinement.rtol >= pneusim_core::run::TIGHTEST_RTOL);
+    let mut fine = s.clone();
+    fine.simulation.rtol = 1e-11;
+    fine.simulation.atol = 1e-11;
+    let fine = run(&fine).unwrap();
+    assert!(fine.refinement.is_none(), "no refinement below the tightest tolerance");
+    for (name, range, rel) in deviations(&out, &fine) {
+        println!("{name}: range {range:e}, worst deviation {rel:.2e}");
+        // At the scenario's own tolerances p2 deviated by 6 % of its range.
+        assert!(rel <= 1e-4, "{name}: {rel:e} of its range {range:e}");
+    }
+}
