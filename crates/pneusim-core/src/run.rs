@@ -32,8 +32,8 @@ pub struct RunOutput {
 /// bound w = atol·scale + rtol·max|y| exceeds [`RANGE_ACCURACY_PER_RTOL`]·rtol of its range R
 /// (1e-4 of R at the default rtol = 1e-6), the run is repeated once with rtol and atol
 /// multiplied by the smallest such ratio 100·rtol·R/(3·w) (and at most down to
-/// [`TIGHTEST_RTOL`]). Columns that do not vary at all (x and v of a piston held at a stop)
-/// need nothing.
+/// [`TIGHTEST_RTOL`]). Columns that do not vary (x and v of a piston held at a stop, or by
+/// less than 1e-9 of their scale and magnitude, which is rounding) need nothing.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Refinement {
     /// The column that asked for the tightest tolerance.
@@ -57,6 +57,10 @@ pub const ERROR_PER_BOUND: f64 = 3.0;
 
 /// A [`Refinement`] tightens rtol to no less than this.
 pub const TIGHTEST_RTOL: f64 = 1e-10;
+
+/// A column whose range is below this fraction of its scale and magnitude (the error bound
+/// at rtol = atol = 1) does not vary: at most rounding, which no tolerance resolves.
+const NOT_VARYING: f64 = 10.0 * TIGHTEST_RTOL;
 
 /// Validates and runs `scenario`; repeats the run with tighter tolerances when a column varies
 /// too little for the scenario's tolerances to resolve ([`Refinement`]).
@@ -102,7 +106,9 @@ fn refinement_factor(
     bounds.push((5, ends.force.1 - ends.force.0, force_bound));
     let mut worst: Option<(&'static str, f64, f64)> = None;
     for (column, range, bound) in bounds {
-        if range > 0.0 && ERROR_PER_BOUND * bound > target * range {
+        // A range below the resolution of the tightest tolerance is rounding, not variation.
+        let varies = range > NOT_VARYING * bound / (atol + rtol).max(f64::MIN_POSITIVE);
+        if varies && ERROR_PER_BOUND * bound > target * range {
             let factor = target * range / (ERROR_PER_BOUND * bound);
             if worst.is_none_or(|(_, _, f)| factor < f) {
                 worst = Some((trace.columns[column].name, range, factor));
