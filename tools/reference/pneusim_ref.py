@@ -735,6 +735,13 @@ def simulate(sc: Scenario, method: str = "LSODA", rtol: float = 1e-10,
     areas = (0.0, 0.0, 0.0, 0.0)   # closed before the first command
     fr = (0.0, 0.0, 0.0, 0.0)      # opening fractions of the four paths (§14 s)
     A, L, FC = m.A, m.L, m.FC
+    # Root functions are offset by these tiny margins so that none starts exactly at zero:
+    # with F_C = 0 a piston is released at F_net = 0 with no acceleration, and solve_ivp
+    # counts a root function that starts at 0 as crossing at once (a re-impact at the stop
+    # it has just left, or a release at the instant of impact), which stalled the event loop.
+    # The offsets move impacts by 1e-12 L and releases by 1e-12 ps A: far below any tolerance.
+    EPS_X = 1e-12 * L
+    EPS_F = 1e-12 * m.ps * A
 
     y0 = [sc["initial.position"], sc["initial.velocity"], sc["initial.p1"], sc["initial.p2"]]
     if m.nstate == 6:
@@ -812,8 +819,8 @@ def simulate(sc: Scenario, method: str = "LSODA", rtol: float = 1e-10,
         evs = []
         kinds = []
         if mode == FREE:
-            evs.append(_event(lambda tt, yy: yy[0], -1.0)); kinds.append(("impact", LEFT))
-            evs.append(_event(lambda tt, yy: yy[0] - L, +1.0)); kinds.append(("impact", RIGHT))
+            evs.append(_event(lambda tt, yy: yy[0] + EPS_X, -1.0)); kinds.append(("impact", LEFT))
+            evs.append(_event(lambda tt, yy: yy[0] - L - EPS_X, +1.0)); kinds.append(("impact", RIGHT))
             for c in cmds:
                 if fired[c.index] or c.trigger == "t":
                     continue
@@ -824,10 +831,10 @@ def simulate(sc: Scenario, method: str = "LSODA", rtol: float = 1e-10,
                     evs.append(_event(lambda tt, yy, X=X: yy[0] - X, -1.0))
                 kinds.append(("command", c.index))
         elif mode == LEFT:
-            evs.append(_event(lambda tt, yy: (yy[2] - yy[3]) * A - m.Fload - FC, +1.0))
+            evs.append(_event(lambda tt, yy: (yy[2] - yy[3]) * A - m.Fload - FC - EPS_F, +1.0))
             kinds.append(("release", LEFT))
         else:
-            evs.append(_event(lambda tt, yy: (yy[2] - yy[3]) * A - m.Fload + FC, -1.0))
+            evs.append(_event(lambda tt, yy: (yy[2] - yy[3]) * A - m.Fload + FC + EPS_F, -1.0))
             kinds.append(("release", RIGHT))
 
         rhs = m.make_rhs_general(fr, mode) if general else m.make_rhs(areas, mode)

@@ -101,6 +101,7 @@ golden! {
     port_commands_keep_unnamed: "tools/reference/scenarios", 1e-4;
     retract_full_from_right: "tools/reference/scenarios", 1e-4;
     trigger_below_retract: "tools/reference/scenarios", 1e-4;
+    zero_coulomb_release_at_right_stop: "tools/reference/scenarios", 1e-4;
     // MODEL.md §13–14: polytropic and energy levels, ISO 6358 flow (energy adds T1, T2).
     energy_adiabatic_closed_moving: "tools/reference/scenarios/levels", 1e-4;
     energy_fig3: "tools/reference/scenarios/levels", 1e-4;
