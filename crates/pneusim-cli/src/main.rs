@@ -80,7 +80,8 @@ enum Command {
     /// accepted unit strings, as Markdown.
     Reference,
     /// Time scenarios (default: the six presets): at least 20 runs and 0.5 s each, at the same
-    /// accuracy as `run`, without I/O; prints `<name>  <median> us/run`.
+    /// accuracy as `run`, without I/O; prints `<name>  <median> us/run` (and the number of
+    /// runs and solver steps on standard error).
     Bench {
         /// Scenario files (TOML); the six presets when none is given.
         #[arg(value_name = "FILE")]
@@ -228,10 +229,19 @@ fn cmd_bench(files: &[PathBuf], runs: usize, seconds: f64) -> Result<(), Failure
     for inp in &inputs {
         let r = pneusim_core::bench::time_scenario(&inp.scenario, runs.max(1), seconds)
             .map_err(|e| Failure::Simulation { name: inp.scenario.name.clone(), error: e })?;
-        println!(
-            "{:<24} {:>10.1} us/run   ({} runs, {} steps/run)",
-            inp.scenario.name, r.median_us, r.runs, r.steps
-        );
+        // `<name>  <median> us/run` on standard output, the counts on standard error: beside
+        // it on a terminal, on a line of their own when the output goes elsewhere.
+        let line = format!("{:<24} {:>10.1} us/run", inp.scenario.name, r.median_us);
+        let counts = format!("({} runs, {} steps/run)", r.runs, r.steps);
+        if std::io::IsTerminal::is_terminal(&std::io::stdout()) {
+            print!("{line}");
+            std::io::Write::flush(&mut std::io::stdout()).ok();
+            eprint!("   {counts}");
+            println!();
+        } else {
+            println!("{line}");
+            eprintln!("{}: {counts}", inp.scenario.name);
+        }
     }
     Ok(())
 }

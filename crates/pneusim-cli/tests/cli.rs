@@ -168,7 +168,15 @@ fn bench_prints_one_line_per_scenario() {
     let text = String::from_utf8_lossy(&o.stdout);
     let lines: Vec<&str> = text.lines().collect();
     assert_eq!(lines.len(), 1, "{text}");
-    assert!(lines[0].starts_with("short") && lines[0].contains(" us/run"), "{text}");
+    let fields: Vec<&str> = lines[0].split_whitespace().collect();
+    assert_eq!(fields.len(), 3, "`<name>  <median> us/run`: {text}");
+    assert_eq!((fields[0], fields[2]), ("short", "us/run"), "{text}");
+    assert!(fields[1].parse::<f64>().is_ok_and(|m| m > 0.0), "median: {text}");
+    assert!(
+        stderr(&o).contains("3 runs") || stderr(&o).contains("runs,"),
+        "counts on stderr: {}",
+        stderr(&o)
+    );
 }
 
 #[test]
