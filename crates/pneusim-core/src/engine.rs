@@ -10,6 +10,9 @@ use crate::output::Segment;
 use crate::regime::Regimes;
 use crate::valve::Openings;
 
+/// |v| ≤ this many v_s is the zone where the smoothed Coulomb friction turns over.
+const FRICTION_ZONE: f64 = 5.0;
+
 /// Events are located in time to within this [s].
 pub const EVENT_TIME_TOLERANCE: f64 = 1e-12;
 
@@ -107,6 +110,33 @@ impl<const N: usize> OdeSystem<N> for Phase<'_> {
         }
         self.add_table_force(t, &mut d);
         layout.vector(&d)
+    }
+
+    /// With the smoothed Coulomb friction (MODEL.md §6) F_C·tanh(v/v_s) turns over from −F_C to
+    /// +F_C within a few v_s of v = 0: a step that jumps across that zone is accepted on an
+    /// error estimate that does not see it (the Jacobian at its start no longer holds at its
+    /// end). So a free piston takes steps that change v by at most v_s while |v| ≤ 5·v_s
+    /// (tanh(5) = 1 − 9e-5), and one slowing down does not step past the zone's edge (plus
+    /// v_s), with dv/dt at the step's start as the rate.
+    #[inline]
+    fn max_step(&self, _t: f64, y: &[f64; N], f: &[f64; N]) -> f64 {
+        let load = &self.actuator.params.load;
+        if self.mode != Mode::Free
+            || load.friction_model != crate::params::FrictionModel::Smooth
+            || load.coulomb_friction == 0.0
+        {
+            return f64::INFINITY;
+        }
+        let (v, rate) = (y[1], f[1].abs());
+        let vs = load.coulomb_smoothing_velocity;
+        let edge = FRICTION_ZONE * vs;
+        if v.abs() <= edge {
+            vs / rate
+        } else if v * f[1] < 0.0 {
+            (v.abs() - edge + vs) / rate
+        } else {
+            f64::INFINITY
+        }
     }
 
     /// ∂f/∂t, nonzero only with a force table (model-reference.md §17.3): ∂v̇/∂t = −Ḟ_tab(t)/M

@@ -830,6 +830,7 @@ impl<const N: usize> Rosenbrock<N> {
             Some(h) => h,
             None => self.initial_step(sys, &f0, t_end),
         };
+        let h_sys = sys.max_step(t, &self.y, &f0);
         let mut consecutive = 0usize;
         let mut last_nonfinite = false;
         loop {
@@ -837,7 +838,7 @@ impl<const N: usize> Rosenbrock<N> {
                 return Err(OdeError::TooManySteps { t, max: self.opts.max_steps });
             }
             // H_ABS_MAX keeps t + h finite even with h_max = t_end = ∞.
-            h = h.min(self.opts.h_max).min(H_ABS_MAX);
+            h = h.min(self.opts.h_max).min(h_sys).min(H_ABS_MAX);
             let h_proposed = h;
             let last = t + 1.01 * h >= t_end;
             if last {

@@ -52,6 +52,16 @@ pub trait OdeSystem<const N: usize> {
         let _ = (t, y, f);
         None
     }
+
+    /// The longest step the system allows from `(t, y)` (with `f = f(t, y)`), on top of the
+    /// error control: for a right-hand side that changes sharply over a small, known range
+    /// of a state, where the embedded error estimate of a step that jumps across it is not
+    /// to be trusted. `f64::INFINITY` (the default): no bound.
+    #[inline]
+    fn max_step(&self, t: f64, y: &[f64; N], f: &[f64; N]) -> f64 {
+        let _ = (t, y, f);
+        f64::INFINITY
+    }
 }
 
 /// Forward-difference Jacobian `J[i][j] ≈ (f_i(t, y + δ_j e_j) − f_i(t, y)) / δ_j`

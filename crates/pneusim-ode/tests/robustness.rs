@@ -164,3 +164,51 @@ fn infinite_t_end_at_equilibrium_keeps_time_finite() {
     }
     println!("after 1000 steps to t_end = inf: t = {:e}, h_next = {:?}", s.t(), s.h_next());
 }
+
+/// y' = 1 with a bound on the step that tightens as y grows: at most 0.05 below y = 1, 0.002
+/// from there on (a system that knows where its right-hand side turns sharp).
+struct Bounded;
+impl OdeSystem<1> for Bounded {
+    fn rhs(&self, _t: f64, _y: &[f64; 1]) -> [f64; 1] {
+        [1.0]
+    }
+    fn max_step(&self, _t: f64, y: &[f64; 1], f: &[f64; 1]) -> f64 {
+        assert_eq!(f[0], 1.0, "f is f(t, y)");
+        if y[0] < 1.0 { 0.05 } else { 0.002 }
+    }
+}
+
+/// y' = 1 without a bound.
+struct Unbounded;
+impl OdeSystem<1> for Unbounded {
+    fn rhs(&self, _t: f64, _y: &[f64; 1]) -> [f64; 1] {
+        [1.0]
+    }
+}
+
+#[test]
+fn the_system_bound_on_the_step_is_honoured() {
+    // Error control alone crosses the interval in a few steps (y' = 1 is integrated
+    // exactly); the bound, evaluated at each step's start, caps every step.
+    let count = |bounded: bool| {
+        let mut s = Rosenbrock::new(0.0, [0.0], Tolerances::uniform(1e-6, 1e-6), Options::default());
+        let mut steps = 0;
+        while s.t() < 1.1 {
+            let y0 = s.y()[0];
+            if bounded {
+                s.step(&Bounded, 1.1).unwrap();
+                let bound = if y0 < 1.0 { 0.05 } else { 0.002 };
+                assert!(s.h_last() <= bound * (1.0 + 1e-12), "step {} from y = {y0} > {bound}", s.h_last());
+            } else {
+                s.step(&Unbounded, 1.1).unwrap();
+            }
+            steps += 1;
+        }
+        assert!((s.y()[0] - 1.1).abs() < 1e-12);
+        steps
+    };
+    let (free, bounded) = (count(false), count(true));
+    println!("{free} steps without the bound, {bounded} with it");
+    // Steps of at most 0.05 to reach y ≥ 0.95 (19), then of 0.002 from at most 1.05 (25).
+    assert!(free <= 12 && bounded >= 19 + 25, "{free}, {bounded}");
+}

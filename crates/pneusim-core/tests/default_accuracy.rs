@@ -1,5 +1,8 @@
-//! Accuracy relative to each column's range (MODEL.md §8) when a column hardly varies: the run
-//! is repeated with tighter tolerances (`pneusim_core::run::Refinement`).
+//! The default accuracy of MODEL.md §8 (every column within 1e-4 of its range of a
+//! tight-tolerance solution) in the cases that need more than the error control: a column that
+//! hardly varies (the run is repeated with tighter tolerances, `pneusim_core::run::Refinement`),
+//! and a piston whose smoothed Coulomb friction turns over at v = 0 (the step bound of the
+//! engine's `max_step`).
 
 use pneusim_core::params::{Command, Scenario, Trigger};
 use pneusim_core::run::{RunOutput, run};
@@ -59,6 +62,55 @@ fn a_column_that_hardly_varies_is_resolved_to_1e_4_of_its_range() {
     for (name, range, rel) in deviations(&out, &fine) {
         println!("{name}: range {range:e}, worst deviation {rel:.2e}");
         // At the scenario's own tolerances p2 deviated by 6 % of its range.
+        assert!(rel <= 1e-4, "{name}: {rel:e} of its range {range:e}");
+    }
+}
+
+/// A piston at rest in mid-stroke with a sharp friction law (F_C = 25 N turning over within
+/// v_s = 0.1 mm/s) that the pressures set moving at once: p1 = 5 bar, p2 = 1 bar against
+/// u = −1, which then drives it back; later the ports go to the supply and position commands
+/// reopen the valve.
+fn sharp_friction_from_rest() -> Scenario {
+    let mut s = Scenario::default();
+    s.params.sources.supply_pressure = 5e5;
+    s.params.cylinder.stroke = 0.5;
+    s.params.cylinder.bore = 0.02;
+    s.params.valve.max_area = 5e-6;
+    s.params.load.mass = 6.0;
+    s.params.load.coulomb_friction = 25.0;
+    s.params.load.coulomb_smoothing_velocity = 1e-4;
+    s.params.load.force = -15.0;
+    s.params.leakage.gap = 0.0;
+    s.initial.position = 0.1123;
+    s.initial.p1 = 5e5;
+    s.initial.p2 = 1e5;
+    s.simulation.duration = 1.0;
+    let supply = Some(pneusim_core::valve::PortConnection::Supply);
+    s.commands = vec![
+        Command { trigger: Trigger::Time(0.0), action: ValveCommand::Spool(-1.0) },
+        Command {
+            trigger: Trigger::Time(0.2697),
+            action: ValveCommand::Ports { port_1: supply, port_2: supply },
+        },
+        Command { trigger: Trigger::PositionAbove(0.1853), action: ValveCommand::Spool(0.6) },
+        Command { trigger: Trigger::PositionAbove(0.3074), action: ValveCommand::Spool(0.0) },
+    ];
+    s
+}
+
+#[test]
+fn a_sharp_friction_turning_over_is_resolved() {
+    // Without the step bound the first step jumped from v = 0 to 17·v_s on an error estimate
+    // of 0.6: v was then 2e-4 m/s off for the rest of the run, x 1.2e-4 of its range and p1
+    // 2.6e-4.
+    let s = sharp_friction_from_rest();
+    let out = run(&s).unwrap();
+    let mut fine = s.clone();
+    fine.simulation.rtol = 1e-10;
+    fine.simulation.atol = 1e-10;
+    let fine = run(&fine).unwrap();
+    for (name, range, rel) in deviations(&out, &fine) {
+        println!("{name}: range {range:e}, worst deviation {rel:.2e}");
         assert!(rel <= 1e-4, "{name}: {rel:e} of its range {range:e}");
     }
 }
