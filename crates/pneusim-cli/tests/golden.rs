@@ -117,13 +117,13 @@ golden! {
     polytropic_fig8: "tools/reference/scenarios/levels", 1e-4;
 }
 
-/// The other method, `simulation.method = "rodas4"`, meets MODEL.md §8 on the presets too.
+/// The other method, `simulation.method = "rodas5p"`, meets MODEL.md §8 on the presets too.
 #[test]
-fn presets_with_rodas4() {
+fn presets_with_rodas5p() {
     let r = root();
     for (name, _) in pneusim_scenario::presets() {
         let scenario = r.join("scenarios/paper").join(format!("{name}.toml"));
-        check(&scenario, &r.join("tests/golden").join(format!("{name}.csv")), 1e-4, Some(Method::Rodas4));
+        check(&scenario, &r.join("tests/golden").join(format!("{name}.csv")), 1e-4, Some(Method::Rodas5P));
     }
 }
 

@@ -255,12 +255,12 @@ macro_rules! choice_enum {
 choice_enum! {
     /// Integration method.
     Method {
-        /// Rosenbrock method Rodas5P (Steinebach 2023): order 5, L-stable, dense output of
-        /// order 4. The default.
-        Rodas5P = "rodas5p",
         /// Rosenbrock method RODAS4 (Hairer & Wanner 1996): order 4, L-stable, dense output of
-        /// order 3.
+        /// order 3. The default.
         Rodas4 = "rodas4",
+        /// Rosenbrock method Rodas5P (Steinebach 2023): order 5, L-stable, dense output of
+        /// order 4; faster at tight tolerances.
+        Rodas5P = "rodas5p",
     }
 }
 

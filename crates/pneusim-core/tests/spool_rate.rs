@@ -75,41 +75,46 @@ fn rate_limit_law_is_continuous_and_passes_braking() {
     assert_eq!(rate_limited(2.0, -1.0, 4.0, 5.0), 2.0);
 }
 
-/// A spool driven toward +1 at its rate limit and reversed to −1 at 0.05 s: it runs at
-/// ṡ ≈ −ṡ_max into the stop at −1, and where it starts to brake before the stop the
-/// acceleration changes sign at |ṡ| ≈ ṡ_max, where the slope of the limited law jumps from
-/// ≈ 0 to 1.
+/// A spool driven toward +1 at its rate limit and reversed to −0.6 at 0.05 s: it runs back at
+/// ṡ ≈ −ṡ_max, and where it starts to brake the acceleration changes sign at |ṡ| ≈ ṡ_max,
+/// where the slope of the limited law jumps from ≈ 0 to 1.
 fn reversed() -> Scenario {
     use pneusim_core::params::{Command, Trigger};
-    let mut s = limited(5.0);
+    let mut s = limited(20.0);
     s.simulation.duration = 0.4;
     s.initial.p1 = 1e5;
     s.initial.p2 = 6e5;
     s.commands = vec![
         Command { trigger: Trigger::Time(0.0), action: ValveCommand::Spool(1.0) },
-        Command { trigger: Trigger::Time(0.05), action: ValveCommand::Spool(-1.0) },
+        Command { trigger: Trigger::Time(0.05), action: ValveCommand::Spool(-0.6) },
     ];
     s
 }
 
 #[test]
 fn the_sign_changes_of_the_spool_acceleration_are_located() {
-    // Every column at the default accuracy within 1e-4 of its range of a 1e-10 solution
-    // (with the sign of a held within a step and its changes located; a kink left to the
-    // step-size control gave 5.9e-4 on spool_rate here).
-    let coarse = pneusim_core::run::run(&reversed()).unwrap();
+    // Every column at the default tolerances, with either method, within 1e-4 of its range
+    // of a 1e-10 solution (with the sign of a held within a step and its changes located; a
+    // kink left to the step-size control put p1 1.7e-4 of its range off here with Rodas5P,
+    // whose longer steps straddle it; RODAS4 stayed within 1e-5).
+    use pneusim_core::params::Method;
     let mut fine = reversed();
     fine.simulation.rtol = 1e-10;
     fine.simulation.atol = 1e-10;
     let fine = pneusim_core::run::run(&fine).unwrap();
-    assert_eq!(coarse.trace.len(), fine.trace.len());
-    for column in &fine.trace.columns {
-        let want = &column.values;
-        let got = coarse.trace.column(column.name).unwrap();
-        let range = want.iter().cloned().fold(f64::NEG_INFINITY, f64::max)
-            - want.iter().cloned().fold(f64::INFINITY, f64::min);
-        let worst = got.iter().zip(want).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max) / range;
-        println!("{}: worst deviation {worst:.2e} of range {range:e}", column.name);
-        assert!(worst <= 1e-4, "{}: {worst:e} of range", column.name);
+    for method in [Method::Rodas4, Method::Rodas5P] {
+        let mut s = reversed();
+        s.simulation.method = method;
+        let coarse = pneusim_core::run::run(&s).unwrap();
+        assert_eq!(coarse.trace.len(), fine.trace.len());
+        for column in &fine.trace.columns {
+            let want = &column.values;
+            let got = coarse.trace.column(column.name).unwrap();
+            let range = want.iter().cloned().fold(f64::NEG_INFINITY, f64::max)
+                - want.iter().cloned().fold(f64::INFINITY, f64::min);
+            let worst = got.iter().zip(want).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max) / range;
+            println!("{method:?} {}: worst deviation {worst:.2e} of range {range:e}", column.name);
+            assert!(worst <= 1e-4, "{method:?} {}: {worst:e} of range", column.name);
+        }
     }
 }

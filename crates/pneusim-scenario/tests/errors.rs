@@ -67,7 +67,7 @@ p1 = "0 bar(g)"
 [simulation]
 duration = "200 ms"
 output_interval = "1 ms"
-method = "rodas4"
+method = "rodas5p"
 [[command]]
 t = 0
 u = "50 %"
@@ -90,7 +90,7 @@ port_2 = "exhaust"
     assert_eq!(s.params.load.force, -100.0);
     assert!((s.initial.position - 0.1).abs() < 1e-15);
     assert_eq!(s.simulation.duration, 0.2);
-    assert_eq!(s.simulation.method, Method::Rodas4);
+    assert_eq!(s.simulation.method, Method::Rodas5P);
     assert_eq!(s.commands.len(), 2);
     assert_eq!(s.commands[0].action, ValveCommand::Spool(0.5));
     assert_eq!(s.commands[1].trigger, Trigger::PositionBelow(0.005));
@@ -269,7 +269,7 @@ fn port_value_must_be_in_the_list() {
 #[test]
 fn method_must_be_known() {
     let d = error("[simulation]\nmethod = \"euler\"\n");
-    check(&d, "simulation.method", Some(2), &["\"euler\"", "\"rodas5p\"", "\"rodas4\""]);
+    check(&d, "simulation.method", Some(2), &["\"euler\"", "\"rodas4\"", "\"rodas5p\""]);
 }
 
 #[test]

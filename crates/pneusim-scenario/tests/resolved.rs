@@ -30,7 +30,7 @@ fn report_marks_changes_and_describes_commands() {
     assert!(line("simulation.duration").starts_with('*'), "{out}");
     assert!(line("cylinder.bore").starts_with(' '), "{out}");
     assert!(line("cylinder.bore").contains("25 mm"), "{out}");
-    assert!(line("simulation.method").contains("rodas5p"), "{out}");
+    assert!(line("simulation.method").contains("rodas4"), "{out}");
     assert!(out.contains("1. at t = 0 s: spool u = +1 (chamber 1 → supply, chamber 2 → exhaust)"), "{out}");
     assert!(out.contains("2. when x ≥ 50 mm: port 1 → supply, port 2 → supply"), "{out}");
     // Columns line up: the value column starts at the same character everywhere.
