@@ -5,8 +5,11 @@
 //! engine's `max_step`).
 
 use pneusim_core::params::{Command, Scenario, Trigger};
-use pneusim_core::run::{RunOutput, run};
+use pneusim_core::run::run;
 use pneusim_core::valve::ValveCommand;
+
+mod common;
+use common::deviations;
 
 /// A piston pushed into its left stop (u = −1) with chamber 2 at the supply pressure: p2 dips
 /// by only 16 Pa below 6 bar (the leakage across the piston against the steep laminar branch
@@ -26,23 +29,6 @@ fn held_at_supply() -> Scenario {
     s.simulation.duration = 0.3;
     s.commands = vec![Command { trigger: Trigger::Time(0.0), action: ValveCommand::Spool(-1.0) }];
     s
-}
-
-/// The largest deviation of each column of `got` from `want`, relative to its range in `want`
-/// (columns that do not vary: relative to 1).
-fn deviations(got: &RunOutput, want: &RunOutput) -> Vec<(&'static str, f64, f64)> {
-    want.trace
-        .columns
-        .iter()
-        .map(|c| {
-            let ours = got.trace.column(c.name).unwrap();
-            let (lo, hi) =
-                c.values.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
-            let range = hi - lo;
-            let worst = ours.iter().zip(&c.values).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
-            (c.name, range, if range > 0.0 { worst / range } else { worst })
-        })
-        .collect()
 }
 
 #[test]

@@ -4,6 +4,8 @@ use pneusim_core::params::{Scenario, ValveDynamics};
 use pneusim_core::simulation::Simulation;
 use pneusim_core::valve::ValveCommand;
 
+mod common;
+
 fn limited(rate: f64) -> Scenario {
     let mut s = Scenario::default();
     s.params.valve.dynamics = ValveDynamics::SecondOrder;
@@ -106,15 +108,9 @@ fn the_sign_changes_of_the_spool_acceleration_are_located() {
         let mut s = reversed();
         s.simulation.method = method;
         let coarse = pneusim_core::run::run(&s).unwrap();
-        assert_eq!(coarse.trace.len(), fine.trace.len());
-        for column in &fine.trace.columns {
-            let want = &column.values;
-            let got = coarse.trace.column(column.name).unwrap();
-            let range = want.iter().cloned().fold(f64::NEG_INFINITY, f64::max)
-                - want.iter().cloned().fold(f64::INFINITY, f64::min);
-            let worst = got.iter().zip(want).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max) / range;
-            println!("{method:?} {}: worst deviation {worst:.2e} of range {range:e}", column.name);
-            assert!(worst <= 1e-4, "{method:?} {}: {worst:e} of range", column.name);
+        for (name, range, worst) in common::deviations(&coarse, &fine) {
+            println!("{method:?} {name}: worst deviation {worst:.2e} of range {range:e}");
+            assert!(worst <= 1e-4, "{method:?} {name}: {worst:e} of range");
         }
     }
 }

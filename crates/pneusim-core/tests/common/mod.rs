@@ -2,6 +2,7 @@
 #![allow(dead_code)]
 
 use pneusim_core::params::{Initial, Scenario};
+use pneusim_core::run::RunOutput;
 use pneusim_core::simulation::Simulation;
 
 pub const BAR: f64 = 1e5;
@@ -44,4 +45,22 @@ pub fn assert_close(what: &str, measured: f64, expected: f64, rel: f64) {
         err <= rel,
         "{what}: measured {measured:e}, expected {expected:e}, relative error {err:e} > {rel:e}"
     );
+}
+
+/// For each column of `want`: its name, its range, and the largest deviation of `got` from it
+/// relative to that range (absolute for a column that does not vary) — MODEL.md §8's measure.
+pub fn deviations(got: &RunOutput, want: &RunOutput) -> Vec<(&'static str, f64, f64)> {
+    assert_eq!(got.trace.len(), want.trace.len(), "sample counts");
+    want.trace
+        .columns
+        .iter()
+        .map(|c| {
+            let ours = got.trace.column(c.name).unwrap();
+            let (lo, hi) =
+                c.values.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
+            let range = hi - lo;
+            let worst = ours.iter().zip(&c.values).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+            (c.name, range, if range > 0.0 { worst / range } else { worst })
+        })
+        .collect()
 }
