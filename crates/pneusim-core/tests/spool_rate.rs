@@ -98,7 +98,7 @@ fn the_sign_changes_of_the_spool_acceleration_are_located() {
     // Every column at the default tolerances, with either method, within 1e-4 of its range
     // of a 1e-10 solution (with the sign of a held within a step and its changes located; a
     // kink left to the step-size control put p1 1.7e-4 of its range off here with Rodas5P,
-    // whose longer steps straddle it; RODAS4 stayed within 1e-5).
+    // whose longer steps straddle it; RODAS4 stayed within 1e-4).
     use pneusim_core::params::Method;
     let mut fine = reversed();
     fine.simulation.rtol = 1e-10;
