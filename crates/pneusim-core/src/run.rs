@@ -84,8 +84,8 @@ pub fn run(scenario: &Scenario) -> Result<RunOutput, Error> {
 
 /// The factor f < 1 for rtol and atol that would bring each column's error bound below
 /// [`RANGE_ACCURACY_PER_RTOL`]·rtol of its range, with the column and range that need the
-/// smallest; `None` if every column is resolved already. `scales` are the state columns'
-/// scales (x, v, p1, p2, then the trace's columns after the force).
+/// smallest; `None` if every column is resolved already. `ends` holds the state columns'
+/// extremes and scales (x, v, p1, p2, then the trace's columns after the force).
 fn refinement_factor(
     trace: &Trace,
     ends: &Extremes,
