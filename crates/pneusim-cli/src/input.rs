@@ -138,11 +138,12 @@ pub fn run_all(inputs: &[Input]) -> Result<Vec<RunOutput>, Failure> {
         if let Some(f) = &r.refinement {
             let unit = r.trace.columns.iter().find(|c| c.name == f.column).map_or("", |c| c.unit);
             eprintln!(
-                "      {} varies by only {} {unit}: repeated with rtol = {:.2e}, atol = {:.2e} to resolve it to 1e-4 of its range",
+                "      {} varies by only {} {unit}: repeated with rtol = {:.2e}, atol = {:.2e} to resolve it to {:.0e} of its range",
                 f.column,
                 pneusim_core::parameters::short_number(f.range),
                 f.rtol,
-                f.atol
+                f.atol,
+                f.target
             );
         }
         out.push(r);

@@ -202,3 +202,18 @@ fn paper_compare_overlays_the_thermodynamic_levels() {
         }
     }
 }
+
+#[test]
+fn run_says_when_it_repeats_with_tighter_tolerances() {
+    // A held piston whose p2 moves by only 194 Pa (a golden scenario): the run is repeated
+    // so that p2 is resolved to 1e-4 of that range, and `run` says so.
+    let dir = tempfile::tempdir().unwrap();
+    let scenario =
+        concat!(env!("CARGO_MANIFEST_DIR"), "/../../tools/reference/scenarios/load_too_large_held.toml");
+    let out = dir.path().join("out");
+    let o = pneusim(&["run", scenario, "--out", out.to_str().unwrap(), "--no-plot"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let err = stderr(&o);
+    assert!(err.contains("p2 varies by only 194.0") && err.contains("to 1e-4 of its range"), "{err}");
+    assert!(out.join("load_too_large_held.csv").exists());
+}

@@ -44,6 +44,9 @@ pub struct Refinement {
     pub rtol: f64,
     /// Absolute tolerance of the repeated run (relative to each state's scale).
     pub atol: f64,
+    /// The accuracy aimed at, as a fraction of the column's range: [`RANGE_ACCURACY_PER_RTOL`]
+    /// times the scenario's rtol (1e-4 at the default).
+    pub target: f64,
 }
 
 /// Output errors are held below this many rtol of each column's range (100: 1e-4 at the
@@ -76,9 +79,10 @@ pub fn run(scenario: &Scenario) -> Result<RunOutput, Error> {
         // Already at the tightest tolerance a refinement would use.
         return Ok(first);
     }
+    let target = RANGE_ACCURACY_PER_RTOL * rtol;
     let (rtol, atol) = (rtol * factor, atol * factor);
     let (mut out, _) = run_with(scenario, rtol, atol)?;
-    out.refinement = Some(Refinement { column, range, rtol, atol });
+    out.refinement = Some(Refinement { column, range, rtol, atol, target });
     Ok(out)
 }
 
