@@ -237,12 +237,10 @@ fn force_column_lanes(p1: &[f64], p2: &[f64], (a1, a2): (f64, f64)) -> Vec<f64> 
 fn append_quartic(column: &mut Vec<f64>, n: usize, a: f64, b: f64, c: [f64; 5]) {
     let n = i32::try_from(n).expect("fewer than 2^31 output instants in one step");
     #[cfg(target_arch = "x86_64")]
-    {
-        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
-            // SAFETY: the processor supports AVX2 and FMA, checked just above.
-            unsafe { append_quartic_avx2(column, n, a, b, c) };
-            return;
-        }
+    if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
+        // SAFETY: the processor supports AVX2 and FMA, checked just above.
+        unsafe { append_quartic_avx2(column, n, a, b, c) };
+        return;
     }
     append_quartic_lanes(column, n, a, b, c, |x, y, z| x * y + z);
 }

@@ -140,8 +140,8 @@ impl Extremes {
     }
 
     fn include(&mut self, segment: &crate::output::Segment) {
+        let n = segment.len();
         for end in segment.ends() {
-            let n = segment.len();
             for ((lo, hi), &y) in self.lo.iter_mut().zip(&mut self.hi).zip(&end[..n]) {
                 (*lo, *hi) = (lo.min(y), hi.max(y));
             }
