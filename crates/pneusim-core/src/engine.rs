@@ -346,7 +346,9 @@ where
                 first = Some((locate_root(g, t0, m0, t1, m1, EVENT_TIME_TOLERANCE), Event::Release));
             }
         }
-        let mut consider = |g0: f64, g1: f64, ev: Event, g: &dyn Fn(&[f64; N]) -> f64, ties_win: bool| {
+        // Most root functions bracket nothing in most steps: that test is inlined (`may_cross`),
+        // the location is not.
+        let mut locate = |g0: f64, g1: f64, ev: Event, g: &dyn Fn(&[f64; N]) -> f64, ties_win: bool| {
             let gt = |t: f64| g(&self.ode.interpolate(t));
             let bracket = if g0 < 0.0 && g1 >= 0.0 {
                 Some((t0, g0, t1, g1))
@@ -363,6 +365,11 @@ where
                 if first.is_none_or(|(tf, _)| te < tf || (ties_win && te == tf)) {
                     first = Some((te, ev));
                 }
+            }
+        };
+        let mut consider = |g0: f64, g1: f64, ev: Event, g: &dyn Fn(&[f64; N]) -> f64, ties_win: bool| {
+            if may_cross(g0, g1) {
+                locate(g0, g1, ev, g, ties_win);
             }
         };
         if phase.mode == Mode::Free {
@@ -450,6 +457,14 @@ where
     fn segment(&self, instants: std::ops::Range<usize>, interval: f64, pinned: Option<f64>) -> Segment {
         Segment::new(instants, interval, &self.ode.dense_step(), pinned, self.layout)
     }
+}
+
+/// Whether a root function with values `g0`, `g1` at the ends of a step may cross from
+/// g < 0 to g ≥ 0 within it: it ends non-negative after starting negative, or starts on the
+/// boundary and ends positive ([`return_bracket`] then looks for an excursion below 0).
+#[inline(always)]
+fn may_cross(g0: f64, g1: f64) -> bool {
+    (g0 < 0.0 && g1 >= 0.0) || (g0 == 0.0 && g1 > 0.0)
 }
 
 /// For an event function `g` that is 0 at the start `t0` of a step and positive at its end

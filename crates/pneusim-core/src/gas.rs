@@ -11,8 +11,6 @@ pub struct FlowConstants {
     pub subsonic: f64,
     /// Critical pressure ratio, b = (2/(γ+1))^(γ/(γ−1)) [–].
     pub critical_ratio: f64,
-    /// Exponent 1/γ, kept to evaluate r^(2/γ) and r^((γ+1)/γ) with one `powf`.
-    pub inv_gamma: f64,
 }
 
 impl FlowConstants {
@@ -25,7 +23,6 @@ impl FlowConstants {
             choked: (g / r * base.powf((g + 1.0) / (g - 1.0))).sqrt(),
             subsonic: (2.0 * g / (r * (g - 1.0))).sqrt(),
             critical_ratio: base.powf(g / (g - 1.0)),
-            inv_gamma: 1.0 / g,
         }
     }
 }

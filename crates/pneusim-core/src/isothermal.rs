@@ -84,10 +84,13 @@ impl Actuator {
     #[inline(always)]
     fn paper_state_derivatives(&self, y: &[f64; 4], flows: &Flows, mode: Mode, direction: f64) -> [f64; 4] {
         let (x, v, p1, p2) = (y[0], y[1], y[2], y[3]);
+        // 1/V depends on x alone, so it is ready by the time the flows are: the flows' long
+        // chain (division, ln, exp, √) then ends in a multiplication, not a division.
         let (v1, v2) = self.volumes(x);
+        let (inv_v1, inv_v2) = (1.0 / v1, 1.0 / v2);
         let (m1, m2) = flows.net;
         if mode != Mode::Free {
-            return [0.0, 0.0, self.rt * m1 / v1, self.rt * m2 / v2];
+            return [0.0, 0.0, self.rt * m1 * inv_v1, self.rt * m2 * inv_v2];
         }
         let load = &self.params.load;
         let force = cylinder_force(p1, p2, self.area_1, self.area_2)
@@ -96,8 +99,8 @@ impl Actuator {
         [
             v,
             force / load.mass,
-            (self.rt * m1 - p1 * self.area_1 * v) / v1,
-            (self.rt * m2 + p2 * self.area_2 * v) / v2,
+            (self.rt * m1 - p1 * self.area_1 * v) * inv_v1,
+            (self.rt * m2 + p2 * self.area_2 * v) * inv_v2,
         ]
     }
 

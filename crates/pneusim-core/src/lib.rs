@@ -31,6 +31,7 @@ pub mod run;
 pub mod simulation;
 pub mod spool;
 pub mod state;
+pub mod subsonic;
 pub mod trace;
 pub mod tube;
 pub mod valve;

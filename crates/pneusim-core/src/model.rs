@@ -34,6 +34,11 @@ pub fn cylinder_force(p1: f64, p2: f64, a1: f64, a2: f64) -> f64 {
 }
 
 /// The flow law of the valve paths.
+///
+/// The orifice variant carries its fitted subsonic function (a few hundred bytes). An
+/// actuator holds one law, never a collection of them, and boxing it would put a pointer load
+/// into every flow evaluation, so the variants keep their sizes.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum FlowLaw {
     /// Orifice law with geometric area a = s·a_max (MODEL.md §2).

@@ -21,6 +21,7 @@
 use crate::gas::FlowConstants;
 use crate::params::Gas;
 use crate::regime::{Boundaries, Regime};
+use crate::subsonic::SubsonicFunction;
 
 /// The orifice law of one gas and one discharge coefficient, with its branch constants.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -33,18 +34,22 @@ pub struct OrificeLaw {
     pub laminar_ratio: f64,
     /// Cm(r_lam) / (1 − r_lam): slope of the laminar branch.
     laminar_slope: f64,
+    /// √(r^(2/γ) − r^((γ+1)/γ)) of the subsonic branch, Cm = C2·ψ.
+    psi: SubsonicFunction,
 }
 
 impl OrificeLaw {
     /// The law for `gas`, discharge coefficient Cq and laminar ratio r_lam (b < r_lam < 1).
     pub fn new(gas: &Gas, discharge_coefficient: f64, laminar_ratio: f64) -> Self {
         let constants = FlowConstants::new(gas);
-        let cm_lam = subsonic(&constants, laminar_ratio);
+        let psi = SubsonicFunction::new(gas.heat_capacity_ratio, constants.critical_ratio);
+        let cm_lam = constants.subsonic * psi.value(laminar_ratio);
         OrificeLaw {
             discharge_coefficient,
             constants,
             laminar_ratio,
             laminar_slope: cm_lam / (1.0 - laminar_ratio),
+            psi,
         }
     }
 
@@ -55,7 +60,7 @@ impl OrificeLaw {
         if r <= k.critical_ratio {
             k.choked
         } else if r <= self.laminar_ratio {
-            subsonic(k, r)
+            self.subsonic(r)
         } else {
             self.laminar_slope * (1.0 - r)
         }
@@ -99,29 +104,28 @@ impl OrificeLaw {
         let k = &self.constants;
         match regime {
             Regime::ForwardChoked => p_up * k.choked,
-            Regime::ForwardSubsonic => p_up * subsonic(k, p_down / p_up),
+            Regime::ForwardSubsonic => p_up * self.subsonic(p_down / p_up),
             // p_high·k_lam·(1 − p_low/p_high) = k_lam·(p_high − p_low), one line through 0.
             Regime::Laminar => self.laminar_slope * (p_up - p_down),
-            Regime::ReverseSubsonic => -p_down * subsonic(k, p_up / p_down),
+            Regime::ReverseSubsonic => -p_down * self.subsonic(p_up / p_down),
             Regime::ReverseChoked => -p_down * k.choked,
         }
     }
 }
 
 impl OrificeLaw {
-    /// Cm(r) and its derivative dCm/dr on the subsonic branch.
-    ///
-    /// ```text
-    /// dCm/dr = C2 · ((2/γ)·s²/r − ((γ+1)/γ)·s) / (2·√(s² − r·s)),  s = r^(1/γ)
-    /// ```
+    /// Cm(r) = C2·ψ(r) on the subsonic branch, continued analytically beyond it
+    /// ([`SubsonicFunction`]: a polynomial within 2e-14 of the closed form).
+    #[inline]
+    fn subsonic(&self, r: f64) -> f64 {
+        self.constants.subsonic * self.psi.value(r)
+    }
+
+    /// Cm(r) and its derivative dCm/dr = C2·dψ/dr on the subsonic branch.
     #[inline]
     fn subsonic_and_slope(&self, r: f64) -> (f64, f64) {
-        let k = &self.constants;
-        let s = (k.inv_gamma * r.ln()).exp();
-        let root = (s * s - r * s).max(1e-300).sqrt();
-        let g = k.inv_gamma;
-        let slope = k.subsonic * (2.0 * g * s * s / r - (1.0 + g) * s) / (2.0 * root);
-        (k.subsonic * root, slope)
+        let (psi, slope) = self.psi.value_and_slope(r);
+        (self.constants.subsonic * psi, self.constants.subsonic * slope)
     }
 
     /// Signed mass flow (as [`OrificeLaw::mass_flow`]) and its partial derivatives
@@ -181,15 +185,6 @@ impl OrificeLaw {
             Regime::ReverseChoked => (-p_down * choked, 0.0, -choked),
         }
     }
-}
-
-/// C2·√(r^(2/γ) − r^((γ+1)/γ)), evaluated with one power: with s = r^(1/γ),
-/// r^(2/γ) = s² and r^((γ+1)/γ) = r·s. s is computed as exp(ln(r)/γ), which is within a few
-/// ulp of `powf` for r ∈ (b, 1] at about half its cost (this runs in every right-hand side).
-#[inline]
-fn subsonic(k: &FlowConstants, r: f64) -> f64 {
-    let s = (k.inv_gamma * r.ln()).exp();
-    k.subsonic * (s * s - r * s).max(0.0).sqrt()
 }
 
 #[cfg(test)]
