@@ -119,20 +119,27 @@ impl<const N: usize> Factored<N> {
     #[inline(always)]
     pub(crate) fn solve(&self, b: &[f64; N]) -> [f64; N] {
         match self {
-            Factored::Inverse(inv) => {
-                let mut x = [0.0; N];
-                for i in 0..N {
-                    let mut s = 0.0;
-                    for j in 0..N {
-                        s += inv[i][j] * b[j];
-                    }
-                    x[i] = s;
-                }
-                x
-            }
+            Factored::Inverse(inv) => std::array::from_fn(|i| dot(&inv[i], b)),
             Factored::Lu(lu) => lu.solve(b),
         }
     }
+}
+
+/// Σ a_j·b_j as two interleaved sums (even and odd j) added at the end: for N = 4 a
+/// multiplication and two additions deep instead of a multiplication and three (or four).
+#[inline(always)]
+fn dot<const N: usize>(a: &[f64; N], b: &[f64; N]) -> f64 {
+    if N == 1 {
+        return a[0] * b[0];
+    }
+    let (mut even, mut odd) = (a[0] * b[0], a[1] * b[1]);
+    for j in (2..N).step_by(2) {
+        even += a[j] * b[j];
+        if j + 1 < N {
+            odd += a[j + 1] * b[j + 1];
+        }
+    }
+    even + odd
 }
 
 #[cfg(test)]
@@ -174,6 +181,23 @@ mod tests {
             println!("residual[{i}] = {:e}", r[i] - b[i]);
             assert!((r[i] - b[i]).abs() <= 1e-14 * b[i].abs().max(1.0) * 1e3);
         }
+    }
+
+    #[test]
+    fn dot_sums_every_product() {
+        fn check<const N: usize>() {
+            let a: [f64; N] = std::array::from_fn(|j| 1.5 + j as f64);
+            let b: [f64; N] = std::array::from_fn(|j| if j % 2 == 0 { 0.25 } else { -2.0 } * (j + 1) as f64);
+            let want: f64 = a.iter().zip(&b).map(|(x, y)| x * y).sum();
+            assert_eq!(dot(&a, &b), want, "N = {N}");
+        }
+        check::<1>();
+        check::<2>();
+        check::<3>();
+        check::<4>();
+        check::<5>();
+        check::<6>();
+        check::<11>();
     }
 
     #[test]
