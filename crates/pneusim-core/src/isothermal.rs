@@ -41,16 +41,25 @@ impl Actuator {
         let c = self.valve_coefficient;
         let [s1, e1, s2, e2] = self.path_pressures(p1, p2);
         let openings = [o.supply_1, o.exhaust_1, o.supply_2, o.exhaust_2];
+        // Supply paths (k even) start at ps, exhaust paths (k odd) end at pa: the ratio toward
+        // the fixed end is a multiplication by its reciprocal, which does not depend on the
+        // state and so is ready at once.
+        let (ps, pa) = (s1.0, e1.1);
+        let (inv_ps, inv_pa) = (1.0 / ps, 1.0 / pa);
         // (q, ∂q/∂p_up, ∂q/∂p_down) of path k.
         let q = |k: usize, (p_up, p_down): (f64, f64)| {
+            let supply = k % 2 == 0;
+            let forward = || if supply { p_down * inv_ps } else { pa / p_up };
+            let reverse = || if supply { ps / p_down } else { p_up * inv_pa };
             if openings[k] == 0.0 {
                 (0.0, 0.0, 0.0)
             } else if PARTIALS {
-                let (q, du, dd) = law.unit_flow_with_partials(regimes[k], p_up, p_down);
+                let (q, du, dd) =
+                    law.unit_flow_with_partials_and_ratios(regimes[k], p_up, p_down, forward, reverse);
                 let ck = c * openings[k];
                 (ck * q, ck * du, ck * dd)
             } else {
-                (c * openings[k] * law.unit_flow(regimes[k], p_up, p_down), 0.0, 0.0)
+                (c * openings[k] * law.unit_flow_with_ratios(regimes[k], p_up, p_down, forward, reverse), 0.0, 0.0)
             }
         };
         let (qs1, qe1, qs2, qe2) = (q(0, s1), q(1, e1), q(2, s2), q(3, e2));

@@ -101,13 +101,30 @@ impl OrificeLaw {
     /// φ = q/c on the branch `regime` [Pa·√(kg·K/J)]: p_high·Cm(r) with the sign of the flow.
     #[inline]
     pub fn unit_flow(&self, regime: Regime, p_up: f64, p_down: f64) -> f64 {
+        self.unit_flow_with_ratios(regime, p_up, p_down, || p_down / p_up, || p_up / p_down)
+    }
+
+    /// [`OrificeLaw::unit_flow`] with the pressure ratio of each direction from the caller:
+    /// `forward()` = p_down/p_up and `reverse()` = p_up/p_down, called only on the subsonic
+    /// branch of that direction. For a path with one end at a fixed pressure (supply or
+    /// exhaust) the ratio toward it is then a multiplication by its reciprocal instead of a
+    /// division, which would otherwise start the flow's chain of dependent operations.
+    #[inline(always)]
+    pub fn unit_flow_with_ratios(
+        &self,
+        regime: Regime,
+        p_up: f64,
+        p_down: f64,
+        forward: impl Fn() -> f64,
+        reverse: impl Fn() -> f64,
+    ) -> f64 {
         let k = &self.constants;
         match regime {
             Regime::ForwardChoked => p_up * k.choked,
-            Regime::ForwardSubsonic => p_up * self.subsonic(p_down / p_up),
+            Regime::ForwardSubsonic => p_up * self.subsonic(forward()),
             // p_high·k_lam·(1 − p_low/p_high) = k_lam·(p_high − p_low), one line through 0.
             Regime::Laminar => self.laminar_slope * (p_up - p_down),
-            Regime::ReverseSubsonic => -p_down * self.subsonic(p_up / p_down),
+            Regime::ReverseSubsonic => -p_down * self.subsonic(reverse()),
             Regime::ReverseChoked => -p_down * k.choked,
         }
     }
@@ -165,11 +182,25 @@ impl OrificeLaw {
     /// [`OrificeLaw::unit_flow`] and its partial derivatives (φ, ∂φ/∂p_up, ∂φ/∂p_down).
     #[inline]
     pub fn unit_flow_with_partials(&self, regime: Regime, p_up: f64, p_down: f64) -> (f64, f64, f64) {
+        self.unit_flow_with_partials_and_ratios(regime, p_up, p_down, || p_down / p_up, || p_up / p_down)
+    }
+
+    /// [`OrificeLaw::unit_flow_with_partials`] with the ratios from the caller (as
+    /// [`OrificeLaw::unit_flow_with_ratios`]).
+    #[inline(always)]
+    pub fn unit_flow_with_partials_and_ratios(
+        &self,
+        regime: Regime,
+        p_up: f64,
+        p_down: f64,
+        forward: impl Fn() -> f64,
+        reverse: impl Fn() -> f64,
+    ) -> (f64, f64, f64) {
         let choked = self.constants.choked;
         match regime {
             Regime::ForwardChoked => (p_up * choked, choked, 0.0),
             Regime::ForwardSubsonic => {
-                let r = p_down / p_up;
+                let r = forward();
                 let (cm, d) = self.subsonic_and_slope(r);
                 (p_up * cm, cm - r * d, d)
             }
@@ -178,7 +209,7 @@ impl OrificeLaw {
                 (k * (p_up - p_down), k, -k)
             }
             Regime::ReverseSubsonic => {
-                let r = p_up / p_down;
+                let r = reverse();
                 let (cm, d) = self.subsonic_and_slope(r);
                 (-p_down * cm, -d, -(cm - r * d))
             }
