@@ -48,7 +48,7 @@ impl Actuator {
         let (inv_ps, inv_pa) = (1.0 / ps, 1.0 / pa);
         // (q, ∂q/∂p_up, ∂q/∂p_down) of path k.
         let q = |k: usize, (p_up, p_down): (f64, f64)| {
-            let supply = k % 2 == 0;
+            let supply = k.is_multiple_of(2);
             let forward = || if supply { p_down * inv_ps } else { pa / p_up };
             let reverse = || if supply { ps / p_down } else { p_up * inv_pa };
             if openings[k] == 0.0 {
@@ -59,7 +59,11 @@ impl Actuator {
                 let ck = c * openings[k];
                 (ck * q, ck * du, ck * dd)
             } else {
-                (c * openings[k] * law.unit_flow_with_ratios(regimes[k], p_up, p_down, forward, reverse), 0.0, 0.0)
+                (
+                    c * openings[k] * law.unit_flow_with_ratios(regimes[k], p_up, p_down, forward, reverse),
+                    0.0,
+                    0.0,
+                )
             }
         };
         let (qs1, qe1, qs2, qe2) = (q(0, s1), q(1, e1), q(2, s2), q(3, e2));

@@ -1,5 +1,6 @@
-//! Dense LU factorisation with partial pivoting for small `N × N` matrices
-//! held on the stack (`P A = L U`, unit lower-triangular `L`).
+//! Dense linear solves for small `N × N` matrices held on the stack: LU factorisation with
+//! partial pivoting (`P A = L U`, unit lower-triangular `L`), the explicit inverse from it for
+//! N ≤ 6, and for N = 4 the inverse from the adjugate.
 
 #![allow(clippy::needless_range_loop)] // index loops read best for dense LU
 
@@ -111,6 +112,12 @@ impl<const N: usize> Factored<N> {
     /// Factor `a`; `None` if it is numerically singular (as [`Lu::factor`]).
     #[inline(always)]
     pub(crate) fn new(a: [[f64; N]; N]) -> Option<Self> {
+        if N == 4 {
+            // Four states (the paper's model): the adjugate, without pivoting branches.
+            let a4: [[f64; 4]; 4] = std::array::from_fn(|i| std::array::from_fn(|j| a[i][j]));
+            let inv = inverse_4(&a4)?;
+            return Some(Factored::Inverse(std::array::from_fn(|i| std::array::from_fn(|j| inv[i][j]))));
+        }
         let lu = Lu::factor(a)?;
         Some(if N <= Self::MAX_INVERSE { Factored::Inverse(lu.inverse()) } else { Factored::Lu(lu) })
     }
@@ -123,6 +130,67 @@ impl<const N: usize> Factored<N> {
             Factored::Lu(lu) => lu.solve(b),
         }
     }
+}
+
+/// A⁻¹ = adj(A)/det(A) for a 4 × 4 matrix, from the twelve 2 × 2 minors of its upper and
+/// lower row pairs (Laplace expansion; D. Eberly, "The Laplace Expansion Theorem: Computing
+/// the Determinants and Inverses of Matrices", Geometric Tools, 2008). `None` if det(A) is 0
+/// or not finite.
+///
+/// Why not LU: its pivot search is a chain of data-dependent branches and divisions, and in a
+/// Rosenbrock step the factorisation lies between the step-size decision and the first stage.
+/// The adjugate is branch-free and a few operations deep. Accuracy: every term of each minor
+/// and cofactor is a product of entries from distinct rows and columns, so row and column
+/// scaling (a state in m beside one in Pa) scales all terms alike and changes no rounding;
+/// what remains is the conditioning of the scaled matrix. Partial pivoting is not invariant
+/// so: on matrices scaled over twenty orders of magnitude the adjugate's solutions were within
+/// 7e-16 of the exact ones in the scaled variables and LU's within 9e-13; on the model's
+/// W = c·I − J, 3e-13 against 4e-10 relative in x (tests below).
+#[inline(always)]
+fn inverse_4(a: &[[f64; 4]; 4]) -> Option<[[f64; 4]; 4]> {
+    let s0 = a[0][0] * a[1][1] - a[1][0] * a[0][1];
+    let s1 = a[0][0] * a[1][2] - a[1][0] * a[0][2];
+    let s2 = a[0][0] * a[1][3] - a[1][0] * a[0][3];
+    let s3 = a[0][1] * a[1][2] - a[1][1] * a[0][2];
+    let s4 = a[0][1] * a[1][3] - a[1][1] * a[0][3];
+    let s5 = a[0][2] * a[1][3] - a[1][2] * a[0][3];
+    let c5 = a[2][2] * a[3][3] - a[3][2] * a[2][3];
+    let c4 = a[2][1] * a[3][3] - a[3][1] * a[2][3];
+    let c3 = a[2][1] * a[3][2] - a[3][1] * a[2][2];
+    let c2 = a[2][0] * a[3][3] - a[3][0] * a[2][3];
+    let c1 = a[2][0] * a[3][2] - a[3][0] * a[2][2];
+    let c0 = a[2][0] * a[3][1] - a[3][0] * a[2][1];
+    let det = (s0 * c5 - s1 * c4) + (s2 * c3 + s3 * c2) + (s5 * c0 - s4 * c1);
+    if det == 0.0 || !det.is_finite() {
+        return None;
+    }
+    let d = 1.0 / det;
+    Some([
+        [
+            (a[1][1] * c5 - a[1][2] * c4 + a[1][3] * c3) * d,
+            (-a[0][1] * c5 + a[0][2] * c4 - a[0][3] * c3) * d,
+            (a[3][1] * s5 - a[3][2] * s4 + a[3][3] * s3) * d,
+            (-a[2][1] * s5 + a[2][2] * s4 - a[2][3] * s3) * d,
+        ],
+        [
+            (-a[1][0] * c5 + a[1][2] * c2 - a[1][3] * c1) * d,
+            (a[0][0] * c5 - a[0][2] * c2 + a[0][3] * c1) * d,
+            (-a[3][0] * s5 + a[3][2] * s2 - a[3][3] * s1) * d,
+            (a[2][0] * s5 - a[2][2] * s2 + a[2][3] * s1) * d,
+        ],
+        [
+            (a[1][0] * c4 - a[1][1] * c2 + a[1][3] * c0) * d,
+            (-a[0][0] * c4 + a[0][1] * c2 - a[0][3] * c0) * d,
+            (a[3][0] * s4 - a[3][1] * s2 + a[3][3] * s0) * d,
+            (-a[2][0] * s4 + a[2][1] * s2 - a[2][3] * s0) * d,
+        ],
+        [
+            (-a[1][0] * c3 + a[1][1] * c1 - a[1][2] * c0) * d,
+            (a[0][0] * c3 - a[0][1] * c1 + a[0][2] * c0) * d,
+            (-a[3][0] * s3 + a[3][1] * s1 - a[3][2] * s0) * d,
+            (a[2][0] * s3 - a[2][1] * s1 + a[2][2] * s0) * d,
+        ],
+    ])
 }
 
 /// Σ a_j·b_j as two interleaved sums (even and odd j) added at the end: for N = 4 a
@@ -200,6 +268,75 @@ mod tests {
         check::<11>();
     }
 
+    /// The adjugate against LU on W = c·I − J of the shape the paper's model gives
+    /// (dx/dt = v; x in m, v in m/s, pressures in Pa), with rows and columns scaled over twenty
+    /// orders of magnitude and c from a stiff to a non-stiff step: the solutions agree to the
+    /// conditioning of the scaled matrix.
+    #[test]
+    fn adjugate_inverse_matches_lu_on_badly_scaled_matrices() {
+        // A small deterministic generator (xorshift), values in [−1, 1).
+        let mut state: u64 = 0x9E37_79B9_7F4A_7C15;
+        let mut uniform = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 52) as f64 - 1.0
+        };
+        let (mut worst_adj, mut worst_lu): (f64, f64) = (0.0, 0.0);
+        for case in 0..2000 {
+            // A well-conditioned core (diagonally dominant) with random row and column scales;
+            // the exact solution x is given and b = A·x.
+            let core: [[f64; 4]; 4] =
+                std::array::from_fn(|i| std::array::from_fn(|j| uniform() + if i == j { 4.0 } else { 0.0 }));
+            let rows: [f64; 4] = std::array::from_fn(|_| 10f64.powf(10.0 * uniform()));
+            let cols: [f64; 4] = std::array::from_fn(|_| 10f64.powf(10.0 * uniform()));
+            let a: [[f64; 4]; 4] =
+                std::array::from_fn(|i| std::array::from_fn(|j| rows[i] * core[i][j] * cols[j]));
+            let x: [f64; 4] = std::array::from_fn(|j| uniform() / cols[j]);
+            let b = matvec(&a, &x);
+            let Some(Factored::Inverse(inv)) = Factored::new(a) else { panic!("case {case}: not inverted") };
+            let x_adj: [f64; 4] = std::array::from_fn(|i| dot(&inv[i], &b));
+            let x_lu = Lu::factor(a).expect("regular").solve(&b);
+            // Errors in the scaled variables x_j·col_j, where the core is well conditioned.
+            let size = x.iter().zip(&cols).map(|(x, c)| (x * c).abs()).fold(0.0, f64::max);
+            for i in 0..4 {
+                let (e_adj, e_lu) =
+                    ((x_adj[i] - x[i]).abs() * cols[i] / size, (x_lu[i] - x[i]).abs() * cols[i] / size);
+                (worst_adj, worst_lu) = (worst_adj.max(e_adj), worst_lu.max(e_lu));
+                assert!(
+                    e_adj < 1e-13,
+                    "case {case}, x[{i}]: adjugate {} vs {} (LU {})",
+                    x_adj[i],
+                    x[i],
+                    x_lu[i]
+                );
+            }
+        }
+        println!("worst scaled error: adjugate {worst_adj:.2e}, LU {worst_lu:.2e}");
+        // The model's shape: c·I − J with J = [[0, 1, 0, 0], [0, −d, A/M, −A/M], …], V1 tiny.
+        for c in [1e7, 1e4, 1e2] {
+            let j = [
+                [0.0, 1.0, 0.0, 0.0],
+                [0.0, -20.0, 4.9e-4, -4.9e-4],
+                [-6.3e9, -3.1e9, -4.5e4, 0.0],
+                [2.1e6, 1.2e6, 0.0, -310.0],
+            ];
+            let w: [[f64; 4]; 4] =
+                std::array::from_fn(|r| std::array::from_fn(|k| if r == k { c } else { 0.0 } - j[r][k]));
+            let Some(Factored::Inverse(inv)) = Factored::new(w) else { panic!("c = {c}: not inverted") };
+            let x = [1e-6, -0.3, 2e4, -5e3];
+            let b = matvec(&w, &x);
+            let x_adj: [f64; 4] = std::array::from_fn(|i| dot(&inv[i], &b));
+            let x_lu = Lu::factor(w).expect("regular").solve(&b);
+            for i in 0..4 {
+                let (e_adj, e_lu) =
+                    ((x_adj[i] - x[i]).abs() / x[i].abs(), (x_lu[i] - x[i]).abs() / x[i].abs());
+                println!("c = {c:e}, x[{i}]: relative error adjugate {e_adj:.1e}, LU {e_lu:.1e}");
+                assert!(e_adj <= 1e-12, "c = {c}, x[{i}]: adjugate {} vs {}", x_adj[i], x[i]);
+            }
+        }
+    }
+
     #[test]
     fn inverse_solves_like_the_factors() {
         let a = [[0.0, 2.0, 1.0, -1.0], [1.0, 1.0, 0.0, 3.0], [4.0, -2.0, 5.0, 0.5], [-1.0, 0.0, 2.0, 1.0]];
@@ -242,6 +379,14 @@ mod tests {
     #[test]
     fn detects_singular_and_nan() {
         assert!(Factored::new([[1.0, 2.0], [2.0, 4.0]]).is_none());
+        // The 4 × 4 adjugate: rank 3, a NaN, all zero.
+        let rank_3 = [[1.0, 2.0, 3.0, 4.0], [2.0, 4.0, 6.0, 8.0], [0.0, 1.0, 0.0, 1.0], [1.0, 0.0, 1.0, 0.0]];
+        assert!(Factored::new(rank_3).is_none());
+        let mut nan =
+            [[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]];
+        nan[2][1] = f64::NAN;
+        assert!(Factored::new(nan).is_none());
+        assert!(Factored::new([[0.0; 4]; 4]).is_none());
         assert!(Lu::factor([[1.0, 2.0], [2.0, 4.0]]).is_none());
         assert!(Lu::factor([[f64::NAN, 0.0], [0.0, 1.0]]).is_none());
         assert!(Lu::factor([[0.0; 3]; 3]).is_none());

@@ -304,7 +304,7 @@ pub struct Stats {
     /// Calls of [`OdeSystem::jacobian`] (one per accepted step; rejected
     /// attempts reuse it).
     pub jacobian_evals: usize,
-    /// LU decompositions of `W = I/(hγ) − J` (one per attempt).
+    /// Factorisations of `W = I/(hγ) − J` (one per attempt; an explicit inverse for N ≤ 6, from the adjugate for N = 4).
     pub lu_decompositions: usize,
 }
 
