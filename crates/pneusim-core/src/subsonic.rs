@@ -55,9 +55,25 @@ pub struct SubsonicFunction {
 
 impl SubsonicFunction {
     /// ψ for ratio of specific heats γ > 1 whose critical pressure ratio is b (the fitted
-    /// interval is [0.9·b, 1]).
+    /// interval is [0.9·b, 1]). The last fit is kept per thread and reused for the same γ
+    /// and b: a run builds its actuator once, and sweeps mostly vary other parameters.
     pub fn new(gamma: f64, critical_ratio: f64) -> SubsonicFunction {
+        thread_local! {
+            static LAST: std::cell::Cell<Option<SubsonicFunction>> = const { std::cell::Cell::new(None) };
+        }
         let lower_end = LOWER_END_PER_CRITICAL_RATIO * critical_ratio;
+        LAST.with(|last| match last.get() {
+            Some(f) if f.gamma == gamma && f.lower_end == lower_end => f,
+            _ => {
+                let f = SubsonicFunction::fit(gamma, lower_end);
+                last.set(Some(f));
+                f
+            }
+        })
+    }
+
+    /// The fit of G on [`lower_end`, 1] for γ.
+    fn fit(gamma: f64, lower_end: f64) -> SubsonicFunction {
         let half_width = 0.5 * (1.0 - lower_end);
         let middle = 1.0 - half_width;
         let chebyshev = chebyshev_interpolant(|x| cofactor(gamma, middle + half_width * x));
@@ -269,6 +285,17 @@ mod tests {
                 assert!((d_closed - fd).abs() <= 1e-6 * scale, "γ = {g}, r = {r}: ψ' {d_closed} vs {fd}");
             }
         }
+    }
+
+    #[test]
+    fn a_kept_fit_is_the_fit_of_its_gamma() {
+        let (air, helium) = (gammas()[5], gammas()[8]);
+        let first = SubsonicFunction::new(air.0, air.1);
+        assert_eq!(SubsonicFunction::new(air.0, air.1), first, "reused");
+        let other = SubsonicFunction::new(helium.0, helium.1);
+        assert_ne!(other, first, "a new γ is fitted anew");
+        assert_eq!(other, SubsonicFunction::fit(helium.0, LOWER_END_PER_CRITICAL_RATIO * helium.1));
+        assert_eq!(SubsonicFunction::new(air.0, air.1), first, "and back");
     }
 
     #[test]
