@@ -83,7 +83,11 @@ impl<const N: usize> OdeSystem<N> for Phase<'_> {
                 self.direction,
             );
             self.add_table_force(t, &mut d);
-            return layout.vector(&d);
+            // x, v, p1, p2 (and T1, T2 on the energy level: N = 6) in layout order, without
+            // the general write's tests for the other groups.
+            debug_assert!(N == layout.len() && (N == 4 || N == 6));
+            let basic = [d.x, d.v, d.p1, d.p2, d.t1, d.t2];
+            return std::array::from_fn(|i| basic[i]);
         }
         // Openings from the spool position, plus the spool's own equations (crate::spool).
         let openings = if layout.spool {
@@ -328,9 +332,14 @@ where
         let t1 = self.ode.t();
         let y1 = *self.ode.y();
         let temperature = phase.actuator.params.gas.temperature;
-        // The full check (and its message) only when the quick one for the paper's layout fails.
-        let plainly_valid =
-            layout == Layout::MECHANICAL && y1.iter().all(|v| v.is_finite()) && y1[2] > 0.0 && y1[3] > 0.0;
+        // The full check (and its message) only when the quick one fails: for the basic
+        // layouts (x, v, p1, p2, and T1, T2 when N = 6) finite, positive pressures and
+        // temperatures.
+        let plainly_valid = layout.is_basic()
+            && y1.iter().all(|v| v.is_finite())
+            && y1[2] > 0.0
+            && y1[3] > 0.0
+            && (N == 4 || (y1[4] > 0.0 && y1[5] > 0.0));
         if !plainly_valid {
             check_state(&layout.read(&y1, temperature), t1)?;
         }

@@ -563,13 +563,15 @@ impl Actuator {
         let (a1, a2) = (self.area_1, self.area_2);
         let wall_1 = 2.0 * a1 + perimeter * (s.x + cyl.dead_volume_1 / a1);
         let wall_2 = 2.0 * a2 + perimeter * (cyl.stroke - s.x + cyl.dead_volume_2 / a2);
+        // dp/dt = (γ·R·Σṁ·T_up + (γ − 1)·Q̇ − γ·p·dV/dt)/V and dT/dt = T·(ṗ/p + V̇/V − ṁ/m) with
+        // m = p·V/(R·T), i.e. T·(ṗ + (p·V̇ − ṁ·R·T)/V)/p: two divisions per chamber.
         let chamber = |p: f64, temp: f64, vol: f64, dvol: f64, flows: [(f64, f64); 3], wall: f64| {
             let h: f64 = flows.iter().map(|(m, tu)| m * tu).sum();
             let m_net: f64 = flows.iter().map(|(m, _)| m).sum();
             let heat = th.heat_transfer_coefficient * wall * (th.wall_temperature - temp);
-            let dp = (gamma * r / vol) * h + (gamma - 1.0) * heat / vol - gamma * p * dvol / vol;
-            let mass = p * vol / (r * temp);
-            (dp, temp * (dp / p + dvol / vol - m_net / mass))
+            let inv_vol = 1.0 / vol;
+            let dp = (gamma * r * h + (gamma - 1.0) * heat - gamma * p * dvol) * inv_vol;
+            (dp, temp * (dp + (p * dvol - m_net * r * temp) * inv_vol) / p)
         };
         (
             chamber(s.p1, s.t1, v1, av1, [(qs1, ts1), (-qe1, te1), (-g, tg)], wall_1),

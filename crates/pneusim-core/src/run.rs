@@ -28,12 +28,14 @@ pub struct RunOutput {
 /// by the size of a column, not by how much it varies: a pressure that stays within 16 Pa of
 /// 6 bar gets errors of order 1 Pa at the default tolerances, 6 % of its range. So after a
 /// run, every state column (and the force) is checked, with its range and magnitude over the
-/// ends of the solver's steps: where [`ERROR_PER_BOUND`] times its
+/// ends of the solver's steps: where [`TRIGGER_ERROR_PER_BOUND`] times its
 /// bound w = atol·scale + rtol·max|y| exceeds [`RANGE_ACCURACY_PER_RTOL`]·rtol of its range R
 /// (1e-4 of R at the default rtol = 1e-6), the run is repeated once with rtol and atol
-/// multiplied by the smallest such ratio 100·rtol·R/(3·w) (and at most down to
-/// [`TIGHTEST_RTOL`]). Columns that do not vary (x and v of a piston held at a stop, or by
-/// less than 1e-9 of their scale and magnitude, which is rounding) need nothing.
+/// multiplied by the smallest ratio 100·rtol·R/(3·w) ([`ERROR_PER_BOUND`] = 3; at most down
+/// to [`TIGHTEST_RTOL`]). The repeat is triggered at the largest error measured (1.5·w) and
+/// aims with a margin (3·w), so that a column whose worst case is just inside the target is
+/// not run twice. Columns that do not vary (x and v of a piston held at a stop, or by less
+/// than 1e-9 of their scale and magnitude, which is rounding) need nothing.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Refinement {
     /// The column that asked for the tightest tolerance.
@@ -54,9 +56,15 @@ pub struct Refinement {
 pub const RANGE_ACCURACY_PER_RTOL: f64 = 100.0;
 
 /// The output error of a column, as a multiple of its bound atol·scale + rtol·max|y|, that a
-/// [`Refinement`] allows for (measured against 1e-10 solutions on columns that hardly vary:
-/// up to 1.4; 3 leaves a margin).
+/// [`Refinement`] allows for when it tightens the tolerances (measured against 1e-10
+/// solutions on columns that hardly vary: up to 1.4; 3 leaves a margin).
 pub const ERROR_PER_BOUND: f64 = 3.0;
+
+/// The output error per bound at which a [`Refinement`] is triggered: the largest measured
+/// (1.4), rounded up. Between this and [`ERROR_PER_BOUND`] a column is within its target
+/// without a repeat (e.g. T1 of fig4 on the energy level: a bound of 0.6 mK, a range of
+/// 13.8 K, and an error of 1.6e-5 of that range against a 1e-10 solution).
+pub const TRIGGER_ERROR_PER_BOUND: f64 = 1.5;
 
 /// A [`Refinement`] tightens rtol to no less than this.
 pub const TIGHTEST_RTOL: f64 = 1e-10;
@@ -112,7 +120,7 @@ fn refinement_factor(
     for (column, range, bound) in bounds {
         // A range below the resolution of the tightest tolerance is rounding, not variation.
         let varies = range > NOT_VARYING * bound / (atol + rtol).max(f64::MIN_POSITIVE);
-        if varies && ERROR_PER_BOUND * bound > target * range {
+        if varies && TRIGGER_ERROR_PER_BOUND * bound > target * range {
             let factor = target * range / (ERROR_PER_BOUND * bound);
             if worst.is_none_or(|(_, _, f)| factor < f) {
                 worst = Some((trace.columns[column].name, range, factor));

@@ -100,3 +100,24 @@ fn a_sharp_friction_turning_over_is_resolved() {
         assert!(rel <= 1e-4, "{name}: {rel:e} of its range {range:e}");
     }
 }
+
+/// Fig. 4's start in mid-stroke on the energy level: T1 varies by only 13.8 K, so its bound
+/// (0.6 mK at the default tolerances) times 3 is a little over 1e-4 of that range, but the
+/// error measured is 1.6e-5 of it. Between 1.5 and 3 bounds a column is not repeated
+/// (`TRIGGER_ERROR_PER_BOUND`): this run is done once and is within 1e-4 everywhere.
+#[test]
+fn a_column_just_inside_its_target_is_not_run_twice() {
+    let mut s = Scenario::default();
+    s.params.thermodynamics.model = pneusim_core::params::ThermodynamicModel::Energy;
+    s.initial.position = 0.2;
+    s.initial.p1 = 6e5;
+    s.initial.p2 = 6e5;
+    s.commands = vec![Command { trigger: Trigger::Time(0.0), action: ValveCommand::Spool(1.0) }];
+    let out = run(&s).unwrap();
+    assert!(out.refinement.is_none(), "repeated: {:?}", out.refinement);
+    let fine = run(&common::tight(s.clone())).unwrap();
+    for (name, range, rel) in deviations(&out, &fine) {
+        println!("{name}: range {range:e}, worst deviation {rel:.2e}");
+        assert!(rel <= 1e-4, "{name}: {rel:e} of its range {range:e}");
+    }
+}
