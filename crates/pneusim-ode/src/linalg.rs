@@ -113,10 +113,13 @@ impl<const N: usize> Factored<N> {
     #[inline(always)]
     pub(crate) fn new(a: [[f64; N]; N]) -> Option<Self> {
         if N == 4 {
-            // Four states (the paper's model): the adjugate, without pivoting branches.
+            // Four states (the paper's model): the adjugate, without pivoting branches. Should
+            // its determinant overflow or vanish (entries far beyond any this model gives),
+            // LU below decides.
             let a4: [[f64; 4]; 4] = std::array::from_fn(|i| std::array::from_fn(|j| a[i][j]));
-            let inv = inverse_4(&a4)?;
-            return Some(Factored::Inverse(std::array::from_fn(|i| std::array::from_fn(|j| inv[i][j]))));
+            if let Some(inv) = inverse_4(&a4) {
+                return Some(Factored::Inverse(std::array::from_fn(|i| std::array::from_fn(|j| inv[i][j]))));
+            }
         }
         let lu = Lu::factor(a)?;
         Some(if N <= Self::MAX_INVERSE { Factored::Inverse(lu.inverse()) } else { Factored::Lu(lu) })
@@ -387,6 +390,12 @@ mod tests {
         nan[2][1] = f64::NAN;
         assert!(Factored::new(nan).is_none());
         assert!(Factored::new([[0.0; 4]; 4]).is_none());
+        // Regular, but its determinant (1e400) overflows: LU inverts it.
+        let big =
+            [[1e100, 0.0, 0.0, 0.0], [0.0, 1e100, 0.0, 0.0], [0.0, 0.0, 1e100, 0.0], [0.0, 0.0, 1.0, 1e100]];
+        let Some(Factored::Inverse(inv)) = Factored::new(big) else { panic!("not inverted") };
+        assert_eq!(inv[0][0], 1e-100);
+        assert!((inv[3][2] + 1e-200).abs() <= 1e-214, "{}", inv[3][2]);
         assert!(Lu::factor([[1.0, 2.0], [2.0, 4.0]]).is_none());
         assert!(Lu::factor([[f64::NAN, 0.0], [0.0, 1.0]]).is_none());
         assert!(Lu::factor([[0.0; 3]; 3]).is_none());
