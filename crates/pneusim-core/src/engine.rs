@@ -160,8 +160,11 @@ impl<const N: usize> OdeSystem<N> for Phase<'_> {
         if N == 4 && self.actuator.has_analytic_jacobian() {
             self.rhs_and_jacobian(t, y).1
         } else {
-            let scales: [f64; N] = self.actuator.state_scales();
-            pneusim_ode::finite_difference_jacobian_scaled(self, t, y, f, &scales.map(|s| 1e-6 * s))
+            let scales: [f64; N] = self.actuator.state_scales().map(|s| 1e-6 * s);
+            // Held at a stop or stuck, x and v have zero derivatives (and the bristle state
+            // none either): their stage increments are zero, so their columns are never used.
+            let first = if self.mode == Mode::Free { 0 } else { 2 };
+            pneusim_ode::finite_difference_jacobian_from(self, t, y, f, &scales, first)
         }
     }
 

@@ -97,8 +97,8 @@ mod system;
 pub use root::{locate_root, locate_root_bracket};
 pub use rosenbrock::{DenseStep, Method, Options, Rosenbrock, Stats, Tolerances};
 pub use system::{
-    DEFAULT_FD_SCALE, OdeSystem, finite_difference_jacobian, finite_difference_jacobian_scaled,
-    finite_difference_time_derivative,
+    DEFAULT_FD_SCALE, OdeSystem, finite_difference_jacobian, finite_difference_jacobian_from,
+    finite_difference_jacobian_scaled, finite_difference_time_derivative,
 };
 
 /// Errors returned by [`Rosenbrock::step`] and [`Rosenbrock::step_fixed`].

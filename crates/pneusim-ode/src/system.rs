@@ -98,10 +98,29 @@ pub fn finite_difference_jacobian_scaled<S, const N: usize>(
 where
     S: OdeSystem<N> + ?Sized,
 {
+    finite_difference_jacobian_from(sys, t, y, f, scale, 0)
+}
+
+/// [`finite_difference_jacobian_scaled`] for the columns `first..N` only; the columns before
+/// `first` are zero. For a system in which those states are held (their derivatives are
+/// zero whatever the state), so that a linearly implicit step never moves them and their
+/// columns multiply zero increments: `N − first` calls of `rhs`.
+#[inline]
+pub fn finite_difference_jacobian_from<S, const N: usize>(
+    sys: &S,
+    t: f64,
+    y: &[f64; N],
+    f: &[f64; N],
+    scale: &[f64; N],
+    first: usize,
+) -> [[f64; N]; N]
+where
+    S: OdeSystem<N> + ?Sized,
+{
     let sqrt_eps = f64::EPSILON.sqrt();
     let mut jac = [[0.0; N]; N];
     let mut yp = *y;
-    for j in 0..N {
+    for j in first..N {
         let yj = y[j];
         yp[j] = yj + sqrt_eps * yj.abs().max(scale[j]);
         let delta = yp[j] - yj;
@@ -170,5 +189,32 @@ mod tests {
             assert!(e < 1e-6 * (1.0 + exact_dt[i].abs()));
         }
         assert_eq!(Nl.time_derivative(t, &y, &f), None);
+    }
+
+    /// Counts its right-hand sides.
+    struct Counted(std::cell::Cell<usize>);
+    impl OdeSystem<3> for Counted {
+        fn rhs(&self, _t: f64, y: &[f64; 3]) -> [f64; 3] {
+            self.0.set(self.0.get() + 1);
+            [0.0, y[0] * y[2], y[1] - y[2] * y[2]]
+        }
+    }
+
+    #[test]
+    fn fd_jacobian_from_a_column_differences_only_the_rest() {
+        let (t, y) = (0.0, [0.4, -1.5, 2.0]);
+        let sys = Counted(std::cell::Cell::new(0));
+        let f = sys.rhs(t, &y);
+        let scale = [1.0; 3];
+        sys.0.set(0);
+        let full = finite_difference_jacobian_scaled(&sys, t, &y, &f, &scale);
+        assert_eq!(sys.0.get(), 3);
+        sys.0.set(0);
+        let part = finite_difference_jacobian_from(&sys, t, &y, &f, &scale, 1);
+        assert_eq!(sys.0.get(), 2, "one right-hand side fewer");
+        for i in 0..3 {
+            assert_eq!(part[i][0], 0.0, "column 0 is zero");
+            assert_eq!(part[i][1..], full[i][1..], "row {i}");
+        }
     }
 }
