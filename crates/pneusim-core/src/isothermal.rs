@@ -1,5 +1,6 @@
 //! The paper's model on its own four states in one pass: the isothermal level with the
-//! orifice law, y = (x, v, p1, p2), no tubes, ideal valve (MODEL.md §2–6).
+//! orifice law, y = (x, v, p1, p2), no tubes, ideal valve (MODEL.md §2–6), and the
+//! polytropic level on the same states (MODEL.md §13).
 //!
 //! These are the equations of [`Actuator::derivatives`] for that case, written once more as
 //! a flat function of the state vector, because the solver spends most of its time here: the
@@ -15,7 +16,9 @@
 //! dp1/dt = (R·T·ṁ1 − p1·A1·v)/V1,  dp2/dt = (R·T·ṁ2 + p2·A2·v)/V2   (v = 0 at a stop)
 //! ```
 //!
-//! and the Jacobian as documented at [`Actuator::jacobian`].
+//! and the Jacobian as documented at [`Actuator::jacobian`]. On the polytropic level each
+//! flow into a chamber is weighted by α_in where it flows in and α_out where it flows out,
+//! and the volume terms p_i·A_i·v by α_v.
 
 use crate::model::{Actuator, Mode, cylinder_force};
 use crate::regime::Regimes;
@@ -32,7 +35,13 @@ struct Flows {
 impl Actuator {
     /// ṁ1, ṁ2 (and with `PARTIALS` their derivatives) for chamber pressures p1, p2.
     #[inline(always)]
-    fn paper_flows<const PARTIALS: bool>(&self, p1: f64, p2: f64, o: &Openings, regimes: &Regimes) -> Flows {
+    fn paper_flows<const PARTIALS: bool, const POLYTROPIC: bool>(
+        &self,
+        p1: f64,
+        p2: f64,
+        o: &Openings,
+        regimes: &Regimes,
+    ) -> Flows {
         let Some(law) = self.paper_law.as_ref() else {
             // Not this actuator's model (see Actuator::has_analytic_jacobian).
             let nan = (f64::NAN, f64::NAN);
@@ -68,14 +77,32 @@ impl Actuator {
         };
         let (qs1, qe1, qs2, qe2) = (q(0, s1), q(1, e1), q(2, s2), q(3, e2));
         let g = self.leakage(p1, p2);
-        let net = (qs1.0 - qe1.0 - g, qs2.0 - qe2.0 + g);
+        // The weight of a flow into a chamber: 1 isothermal; polytropic α_in where it flows
+        // in (> 0), α_out where it flows out, as ChamberInflows::split sorts them.
+        // (With POLYTROPIC false the weights are the constant 1 and vanish from the code.)
+        let (alpha_in, alpha_out, _) = self.paper_exponents.unwrap_or((1.0, 1.0, 1.0));
+        let w = |m: f64| {
+            if !POLYTROPIC {
+                1.0
+            } else if m > 0.0 {
+                alpha_in
+            } else {
+                alpha_out
+            }
+        };
+        let (ws1, we1, wg1, ws2, we2, wg2) = (w(qs1.0), w(-qe1.0), w(-g), w(qs2.0), w(-qe2.0), w(g));
+        let net = (ws1 * qs1.0 - we1 * qe1.0 - wg1 * g, ws2 * qs2.0 - we2 * qe2.0 + wg2 * g);
         if !PARTIALS {
             return Flows { net, partials: ((0.0, 0.0), (0.0, 0.0)) };
         }
         // G = k·(p1² − p2²): ∂G/∂p1 = 2k·p1, ∂G/∂p2 = −2k·p2. Chamber i is the downstream node
-        // of its supply path and the upstream node of its exhaust path.
+        // of its supply path and the upstream node of its exhaust path. The weights are
+        // constant on each side of a flow's zero.
         let (g1, g2) = (2.0 * self.leakage_coefficient * p1, -2.0 * self.leakage_coefficient * p2);
-        let partials = ((qs1.2 - qe1.1 - g1, -g2), (g1, qs2.2 - qe2.1 + g2));
+        let partials = (
+            (ws1 * qs1.2 - we1 * qe1.1 - wg1 * g1, -wg1 * g2),
+            (wg2 * g1, ws2 * qs2.2 - we2 * qe2.1 + wg2 * g2),
+        );
         Flows { net, partials }
     }
 
@@ -90,12 +117,36 @@ impl Actuator {
         mode: Mode,
         direction: f64,
     ) -> [f64; 4] {
-        let flows = self.paper_flows::<false>(y[2], y[3], o, regimes);
-        self.paper_state_derivatives(y, &flows, mode, direction)
+        if self.paper_exponents.is_some() {
+            return self.paper_derivatives_polytropic(y, o, regimes, mode, direction);
+        }
+        let flows = self.paper_flows::<false, false>(y[2], y[3], o, regimes);
+        self.paper_state_derivatives::<false>(y, &flows, mode, direction)
+    }
+
+    /// [`Actuator::paper_derivatives`] on the polytropic level, out of line so that the
+    /// isothermal right-hand side it sits beside stays as compact as it was.
+    #[inline(never)]
+    fn paper_derivatives_polytropic(
+        &self,
+        y: &[f64; 4],
+        o: &Openings,
+        regimes: &Regimes,
+        mode: Mode,
+        direction: f64,
+    ) -> [f64; 4] {
+        let flows = self.paper_flows::<false, true>(y[2], y[3], o, regimes);
+        self.paper_state_derivatives::<true>(y, &flows, mode, direction)
     }
 
     #[inline(always)]
-    fn paper_state_derivatives(&self, y: &[f64; 4], flows: &Flows, mode: Mode, direction: f64) -> [f64; 4] {
+    fn paper_state_derivatives<const POLYTROPIC: bool>(
+        &self,
+        y: &[f64; 4],
+        flows: &Flows,
+        mode: Mode,
+        direction: f64,
+    ) -> [f64; 4] {
         let (x, v, p1, p2) = (y[0], y[1], y[2], y[3]);
         // 1/V depends on x alone, so it is ready by the time the flows are: the flows' long
         // chain (division, ln, exp, √) then ends in a multiplication, not a division.
@@ -109,12 +160,19 @@ impl Actuator {
         let force = cylinder_force(p1, p2, self.area_1, self.area_2)
             - crate::load::external_force(load, x)
             - self.friction_sliding(v, direction);
+        let alpha_v = self.paper_volume_exponent::<POLYTROPIC>();
         [
             v,
             force / load.mass,
-            (self.rt * m1 - p1 * self.area_1 * v) * inv_v1,
-            (self.rt * m2 + p2 * self.area_2 * v) * inv_v2,
+            (self.rt * m1 - alpha_v * p1 * self.area_1 * v) * inv_v1,
+            (self.rt * m2 + alpha_v * p2 * self.area_2 * v) * inv_v2,
         ]
+    }
+
+    /// The exponent of the volume term: 1 isothermal, α_v polytropic.
+    #[inline(always)]
+    fn paper_volume_exponent<const POLYTROPIC: bool>(&self) -> f64 {
+        if POLYTROPIC { self.paper_exponents.map_or(1.0, |(_, _, alpha_v)| alpha_v) } else { 1.0 }
     }
 
     /// [`Actuator::paper_derivatives`] and its Jacobian ∂f/∂y, from one evaluation of the flows.
@@ -127,12 +185,41 @@ impl Actuator {
         mode: Mode,
         direction: f64,
     ) -> ([f64; 4], [[f64; 4]; 4]) {
-        let flows = self.paper_flows::<true>(y[2], y[3], o, regimes);
-        let f = self.paper_state_derivatives(y, &flows, mode, direction);
+        if self.paper_exponents.is_some() {
+            return self.paper_derivatives_and_jacobian_polytropic(y, o, regimes, mode, direction);
+        }
+        self.paper_derivatives_and_jacobian_on::<false>(y, o, regimes, mode, direction)
+    }
+
+    /// [`Actuator::paper_derivatives_and_jacobian`] on the polytropic level, out of line.
+    #[inline(never)]
+    fn paper_derivatives_and_jacobian_polytropic(
+        &self,
+        y: &[f64; 4],
+        o: &Openings,
+        regimes: &Regimes,
+        mode: Mode,
+        direction: f64,
+    ) -> ([f64; 4], [[f64; 4]; 4]) {
+        self.paper_derivatives_and_jacobian_on::<true>(y, o, regimes, mode, direction)
+    }
+
+    #[inline(always)]
+    fn paper_derivatives_and_jacobian_on<const POLYTROPIC: bool>(
+        &self,
+        y: &[f64; 4],
+        o: &Openings,
+        regimes: &Regimes,
+        mode: Mode,
+        direction: f64,
+    ) -> ([f64; 4], [[f64; 4]; 4]) {
+        let flows = self.paper_flows::<true, POLYTROPIC>(y[2], y[3], o, regimes);
+        let f = self.paper_state_derivatives::<POLYTROPIC>(y, &flows, mode, direction);
         let (x, v, p1, p2) = (y[0], y[1], y[2], y[3]);
         let (v1, v2) = self.volumes(x);
         let (a1, a2) = (self.area_1, self.area_2);
         let (dm1, dm2) = flows.partials;
+        let alpha_v = self.paper_volume_exponent::<POLYTROPIC>();
         let mut j = [[0.0; 4]; 4];
         let v = if mode == Mode::Free {
             let load = &self.params.load;
@@ -143,17 +230,17 @@ impl Actuator {
             j[1][2] = a1 / load.mass;
             j[1][3] = -a2 / load.mass;
             j[2][0] = -f[2] * a1 / v1;
-            j[2][1] = -p1 * a1 / v1;
+            j[2][1] = -alpha_v * p1 * a1 / v1;
             j[3][0] = f[3] * a2 / v2;
-            j[3][1] = p2 * a2 / v2;
+            j[3][1] = alpha_v * p2 * a2 / v2;
             v
         } else {
             0.0
         };
-        j[2][2] = (self.rt * dm1.0 - a1 * v) / v1;
+        j[2][2] = (self.rt * dm1.0 - alpha_v * a1 * v) / v1;
         j[2][3] = self.rt * dm1.1 / v1;
         j[3][2] = self.rt * dm2.0 / v2;
-        j[3][3] = (self.rt * dm2.1 + a2 * v) / v2;
+        j[3][3] = (self.rt * dm2.1 + alpha_v * a2 * v) / v2;
         (f, j)
     }
 }
@@ -167,13 +254,18 @@ mod tests {
     use crate::valve::{Openings, ValveCommand};
 
     fn actuator() -> Actuator {
+        actuator_on(crate::params::ThermodynamicModel::Isothermal)
+    }
+
+    fn actuator_on(level: crate::params::ThermodynamicModel) -> Actuator {
         let mut s = Scenario::default();
-        // Every term on: spring, incline, rod on side 2.
+        // Every term on: spring, incline, rod on side 2, leakage (the default gap).
         s.params.load.spring_stiffness = 800.0;
         s.params.load.spring_position = 0.1;
         s.params.load.inclination = 0.3;
         s.params.cylinder.rod_diameter = 8e-3;
         s.params.cylinder.rod_side = crate::params::RodSide::Two;
+        s.params.thermodynamics.model = level;
         s.validate().expect("valid");
         Actuator::new(&s.params)
     }
@@ -207,6 +299,91 @@ mod tests {
                 prop_assert_eq!(both[k], fast[k]);
             }
             prop_assert_eq!(j, a.jacobian(&st, &o, mode));
+        }
+
+        /// On the polytropic level too (α_in = 1.4, α_out = 1, α_v = 1.2 by default): the
+        /// one-pass equations are the general ones, and the Jacobian is their derivative
+        /// (central differences of the general equations on the same branches, in units of
+        /// the states' scales).
+        #[test]
+        fn one_pass_polytropic_equations_match_the_general_ones(
+            x in 0.0..0.3f64, v in -3.0..3.0f64, p1 in 0.8e5..7e5f64, p2 in 0.8e5..7e5f64,
+            u in -1.0..1.0f64, free in proptest::bool::ANY,
+        ) {
+            let a = actuator_on(crate::params::ThermodynamicModel::Polytropic);
+            prop_assert!(a.has_analytic_jacobian());
+            // Away from zero flows, where the weight of a flow jumps between α_in and α_out
+            // (a kink the central difference would straddle): the leakage at p1 = p2, a valve
+            // path at equal pressures.
+            let (ps, pa) = (6e5, 1e5);
+            prop_assume!([p1 - p2, p1 - ps, p1 - pa, p2 - ps, p2 - pa].iter().all(|d| d.abs() > 100.0));
+            let o = Openings::CLOSED.after(&ValveCommand::Spool(u));
+            let mode = if free { Mode::Free } else { Mode::AtLeftStop };
+            let st = State { x, v, p1, p2, t1: 293.15, t2: 293.15, tube_p1: p1, tube_p2: p2, ..State::default() };
+            let regimes = a.regimes(&st);
+            let general = |s: &State| {
+                let d = a.derivatives_in(s, &o, &regimes, mode);
+                [d.x, d.v, d.p1, d.p2]
+            };
+            let y = [x, v, p1, p2];
+            let (fast, j) = a.paper_derivatives_and_jacobian(&y, &o, &regimes, mode, v.signum());
+            let want = general(&st);
+            for k in 0..4 {
+                prop_assert!(close(fast[k], want[k]), "f[{}]: one pass {}, general {}", k, fast[k], want[k]);
+            }
+            let scales = [0.3, 1.0, 6e5, 6e5];
+            let f_scale = want.iter().zip(&scales).map(|(f, s)| (f / s).abs()).fold(1.0, f64::max);
+            // At a stop the x and v columns are left zero: x and v are held there, so the
+            // solver never uses them (see Actuator::jacobian).
+            for c in if free { 0 } else { 2 }..4 {
+                let d = 1e-6 * scales[c];
+                let shifted = |sign: f64| {
+                    let mut s = st;
+                    match c {
+                        0 => s.x += sign * d,
+                        1 => s.v += sign * d,
+                        2 => s.p1 += sign * d,
+                        _ => s.p2 += sign * d,
+                    }
+                    (s.tube_p1, s.tube_p2) = (s.p1, s.p2);
+                    general(&s)
+                };
+                let (up, down) = (shifted(1.0), shifted(-1.0));
+                for r in 0..4 {
+                    // ∂f_r/∂y_c in units of scale_c/scale_r.
+                    let fd = (up[r] - down[r]) / (2.0 * d) * scales[c] / scales[r];
+                    let an = j[r][c] * scales[c] / scales[r];
+                    prop_assert!(
+                        (an - fd).abs() <= 1e-5 * (fd.abs() + f_scale),
+                        "J[{}][{}]: analytic {}, central difference {}", r, c, an, fd
+                    );
+                }
+            }
+        }
+    }
+
+    /// With α_in = α_out = α_v = 1 the polytropic one pass is the isothermal one, bit for bit.
+    #[test]
+    fn polytropic_with_unit_exponents_is_isothermal() {
+        let iso = actuator();
+        let mut s = Scenario::default();
+        s.params.load.spring_stiffness = 800.0;
+        s.params.load.spring_position = 0.1;
+        s.params.load.inclination = 0.3;
+        s.params.cylinder.rod_diameter = 8e-3;
+        s.params.cylinder.rod_side = crate::params::RodSide::Two;
+        s.params.thermodynamics.model = crate::params::ThermodynamicModel::Polytropic;
+        (s.params.thermodynamics.alpha_in, s.params.thermodynamics.alpha_out) = (1.0, 1.0);
+        s.params.thermodynamics.alpha_volume = 1.0;
+        let poly = Actuator::new(&s.params);
+        let o = Openings::CLOSED.after(&ValveCommand::Spool(0.7));
+        for (x, v, p1, p2) in [(0.05, 1.2, 3.1e5, 4.4e5), (0.2, -0.4, 5.9e5, 1.3e5)] {
+            let st = State { x, v, p1, p2, tube_p1: p1, tube_p2: p2, ..State::default() };
+            let regimes = iso.regimes(&st);
+            let y = [x, v, p1, p2];
+            let a = iso.paper_derivatives_and_jacobian(&y, &o, &regimes, Mode::Free, v.signum());
+            let b = poly.paper_derivatives_and_jacobian(&y, &o, &regimes, Mode::Free, v.signum());
+            assert_eq!(a, b, "state {y:?}");
         }
     }
 }

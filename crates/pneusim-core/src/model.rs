@@ -146,8 +146,10 @@ pub struct Actuator {
     /// The state layout, fixed by the parameters (cached: the right-hand side reads it).
     layout: Layout,
     /// The orifice law when the one-pass equations of [`crate::isothermal`] apply: isothermal
-    /// level, orifice law, the paper's four states.
+    /// or polytropic level, orifice law, the paper's four states.
     pub(crate) paper_law: Option<OrificeLaw>,
+    /// On the polytropic level, (α_in, α_out, α_v) for those equations; `None` isothermal.
+    pub(crate) paper_exponents: Option<(f64, f64, f64)>,
     /// Cq·a_max/√T of a fully open valve path at the gas temperature (orifice law).
     pub(crate) valve_coefficient: f64,
 }
@@ -191,6 +193,7 @@ impl Actuator {
             leakage_coefficient,
             layout: Layout::MECHANICAL,
             paper_law: None,
+            paper_exponents: None,
             valve_coefficient: f64::NAN,
         }
         .with_layout()
@@ -205,9 +208,16 @@ impl Actuator {
         };
         if let FlowLaw::Orifice { law, max_area } = self.flow {
             self.valve_coefficient = law.coefficient(max_area, self.params.gas.temperature);
-            let isothermal = self.params.thermodynamics.model == ThermodynamicModel::Isothermal;
-            if isothermal && self.layout == Layout::MECHANICAL {
-                self.paper_law = Some(law);
+            let th = &self.params.thermodynamics;
+            if self.layout == Layout::MECHANICAL {
+                match th.model {
+                    ThermodynamicModel::Isothermal => self.paper_law = Some(law),
+                    ThermodynamicModel::Polytropic => {
+                        self.paper_law = Some(law);
+                        self.paper_exponents = Some((th.alpha_in, th.alpha_out, th.alpha_volume));
+                    }
+                    ThermodynamicModel::Energy => {}
+                }
             }
         }
         self
@@ -585,9 +595,9 @@ impl Actuator {
         self.layout
     }
 
-    /// Whether [`Actuator::jacobian`] is exact for this actuator (isothermal level with the
-    /// orifice law on the paper's four states, [`crate::isothermal`]); otherwise the solver
-    /// uses finite differences.
+    /// Whether [`Actuator::jacobian`] is exact for this actuator (isothermal or polytropic
+    /// level with the orifice law on the paper's four states, [`crate::isothermal`]);
+    /// otherwise the solver uses finite differences.
     pub fn has_analytic_jacobian(&self) -> bool {
         self.paper_law.is_some()
     }
@@ -602,7 +612,8 @@ impl Actuator {
     /// ∂ṗ2/∂x = +ṗ2·A2/V2,  ∂ṗ2/∂v = +p2·A2/V2,  ∂ṗ2/∂p1 = R·T·∂ṁ2/∂p1/V2,  ∂ṗ2/∂p2 = (R·T·∂ṁ2/∂p2 + A2·v)/V2
     /// ```
     ///
-    /// (A1 = A2 = A for a rodless cylinder, model-reference.md §17.1.)
+    /// (A1 = A2 = A for a rodless cylinder, model-reference.md §17.1.) On the polytropic
+    /// level ṁ_i is the weighted sum α_in·ṁ_in − α_out·ṁ_out and the volume terms carry α_v.
     ///
     /// At a stop v is 0 in the pressure equations, so the x and v columns vanish. With the
     /// Stribeck law the friction slope is that of sliding in the direction of v.
