@@ -117,26 +117,15 @@ impl Actuator {
         mode: Mode,
         direction: f64,
     ) -> [f64; 4] {
+        // Each level's pass compiled on its own (const POLYTROPIC), so that the isothermal one
+        // carries no weights.
         if self.paper_exponents.is_some() {
-            return self.paper_derivatives_polytropic(y, o, regimes, mode, direction);
+            let flows = self.paper_flows::<false, true>(y[2], y[3], o, regimes);
+            self.paper_state_derivatives::<true>(y, &flows, mode, direction)
+        } else {
+            let flows = self.paper_flows::<false, false>(y[2], y[3], o, regimes);
+            self.paper_state_derivatives::<false>(y, &flows, mode, direction)
         }
-        let flows = self.paper_flows::<false, false>(y[2], y[3], o, regimes);
-        self.paper_state_derivatives::<false>(y, &flows, mode, direction)
-    }
-
-    /// [`Actuator::paper_derivatives`] on the polytropic level, out of line so that the
-    /// isothermal right-hand side it sits beside stays as compact as it was.
-    #[inline(never)]
-    fn paper_derivatives_polytropic(
-        &self,
-        y: &[f64; 4],
-        o: &Openings,
-        regimes: &Regimes,
-        mode: Mode,
-        direction: f64,
-    ) -> [f64; 4] {
-        let flows = self.paper_flows::<false, true>(y[2], y[3], o, regimes);
-        self.paper_state_derivatives::<true>(y, &flows, mode, direction)
     }
 
     #[inline(always)]
@@ -186,22 +175,10 @@ impl Actuator {
         direction: f64,
     ) -> ([f64; 4], [[f64; 4]; 4]) {
         if self.paper_exponents.is_some() {
-            return self.paper_derivatives_and_jacobian_polytropic(y, o, regimes, mode, direction);
+            self.paper_derivatives_and_jacobian_on::<true>(y, o, regimes, mode, direction)
+        } else {
+            self.paper_derivatives_and_jacobian_on::<false>(y, o, regimes, mode, direction)
         }
-        self.paper_derivatives_and_jacobian_on::<false>(y, o, regimes, mode, direction)
-    }
-
-    /// [`Actuator::paper_derivatives_and_jacobian`] on the polytropic level, out of line.
-    #[inline(never)]
-    fn paper_derivatives_and_jacobian_polytropic(
-        &self,
-        y: &[f64; 4],
-        o: &Openings,
-        regimes: &Regimes,
-        mode: Mode,
-        direction: f64,
-    ) -> ([f64; 4], [[f64; 4]; 4]) {
-        self.paper_derivatives_and_jacobian_on::<true>(y, o, regimes, mode, direction)
     }
 
     #[inline(always)]
