@@ -159,6 +159,12 @@ impl<const N: usize> OdeSystem<N> for Phase<'_> {
     fn jacobian(&self, t: f64, y: &[f64; N], f: &[f64; N]) -> [[f64; N]; N] {
         if N == 4 && self.actuator.has_analytic_jacobian() {
             self.rhs_and_jacobian(t, y).1
+        } else if N == 6 && self.actuator.has_energy_jacobian() {
+            // The energy level (crate::energy); the force table leaves ∂f/∂y unchanged.
+            let y6 = std::array::from_fn(|i| y[i]);
+            let j6 =
+                self.actuator.energy_jacobian(&y6, &self.openings, &self.regimes, self.mode, self.direction);
+            std::array::from_fn(|i| std::array::from_fn(|j| j6[i][j]))
         } else {
             let scales: [f64; N] = self.actuator.state_scales().map(|s| 1e-6 * s);
             // Held at a stop or stuck, x and v have zero derivatives (and the bristle state

@@ -12,6 +12,7 @@ pub struct ReadmeDoctests;
 
 pub mod bench;
 pub mod cushion;
+mod energy;
 mod engine;
 pub mod error;
 pub mod force_table;
