@@ -238,31 +238,14 @@ mod tests {
             };
             let y = [x, v, p1, p2, t1, t2];
             let j = a.energy_jacobian(&y, &o, &regimes, mode, v.signum());
+            let f = |y: &[f64; 6]| {
+                let [x, v, p1, p2, t1, t2] = *y;
+                general(&State { x, v, p1, p2, t1, t2, tube_p1: p1, tube_p2: p2, ..st })
+            };
             let scales = [0.3, 1.0, 6e5, 6e5, 293.15, 293.15];
-            let f = general(&st);
-            let f_scale = f.iter().zip(&scales).map(|(f, s)| (f / s).abs()).fold(1.0, f64::max);
-            for c in if free { 0 } else { 2 }..6 {
-                let d = 1e-6 * scales[c];
-                let shifted = |sign: f64| {
-                    let mut s = st;
-                    let field = [&mut s.x, &mut s.v, &mut s.p1, &mut s.p2, &mut s.t1, &mut s.t2];
-                    match field.into_iter().nth(c) {
-                        Some(value) => *value += sign * d,
-                        None => unreachable!(),
-                    }
-                    (s.tube_p1, s.tube_p2) = (s.p1, s.p2);
-                    general(&s)
-                };
-                let (up, down) = (shifted(1.0), shifted(-1.0));
-                for r in 0..6 {
-                    let fd = (up[r] - down[r]) / (2.0 * d) * scales[c] / scales[r];
-                    let an = j[r][c] * scales[c] / scales[r];
-                    prop_assert!(
-                        (an - fd).abs() <= 1e-5 * (fd.abs() + f_scale),
-                        "J[{}][{}]: analytic {}, central difference {}", r, c, an, fd
-                    );
-                }
-            }
+            let checked =
+                crate::jacobian_check::matches_central_differences(&j, f, &y, &scales, if free { 0 } else { 2 });
+            prop_assert!(checked.is_ok(), "{}", checked.unwrap_err());
         }
     }
 

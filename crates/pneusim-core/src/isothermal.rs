@@ -308,34 +308,15 @@ mod tests {
             for k in 0..4 {
                 prop_assert!(close(fast[k], want[k]), "f[{}]: one pass {}, general {}", k, fast[k], want[k]);
             }
-            let scales = [0.3, 1.0, 6e5, 6e5];
-            let f_scale = want.iter().zip(&scales).map(|(f, s)| (f / s).abs()).fold(1.0, f64::max);
             // At a stop the x and v columns are left zero: x and v are held there, so the
             // solver never uses them (see Actuator::jacobian).
-            for c in if free { 0 } else { 2 }..4 {
-                let d = 1e-6 * scales[c];
-                let shifted = |sign: f64| {
-                    let mut s = st;
-                    match c {
-                        0 => s.x += sign * d,
-                        1 => s.v += sign * d,
-                        2 => s.p1 += sign * d,
-                        _ => s.p2 += sign * d,
-                    }
-                    (s.tube_p1, s.tube_p2) = (s.p1, s.p2);
-                    general(&s)
-                };
-                let (up, down) = (shifted(1.0), shifted(-1.0));
-                for r in 0..4 {
-                    // ∂f_r/∂y_c in units of scale_c/scale_r.
-                    let fd = (up[r] - down[r]) / (2.0 * d) * scales[c] / scales[r];
-                    let an = j[r][c] * scales[c] / scales[r];
-                    prop_assert!(
-                        (an - fd).abs() <= 1e-5 * (fd.abs() + f_scale),
-                        "J[{}][{}]: analytic {}, central difference {}", r, c, an, fd
-                    );
-                }
-            }
+            let f = |y: &[f64; 4]| {
+                general(&State { x: y[0], v: y[1], p1: y[2], p2: y[3], tube_p1: y[2], tube_p2: y[3], ..st })
+            };
+            let checked = crate::jacobian_check::matches_central_differences(
+                &j, f, &y, &[0.3, 1.0, 6e5, 6e5], if free { 0 } else { 2 },
+            );
+            prop_assert!(checked.is_ok(), "{}", checked.unwrap_err());
         }
     }
 

@@ -20,6 +20,8 @@ pub mod friction;
 pub mod gas;
 pub mod iso6358;
 mod isothermal;
+#[cfg(test)]
+mod jacobian_check;
 pub mod load;
 pub mod lugre;
 pub mod model;
