@@ -201,14 +201,8 @@ mod tests {
     use crate::valve::{Openings, ValveCommand};
 
     fn actuator() -> Actuator {
-        let mut s = Scenario::default();
-        // Spring, incline, a rod on side 2, leakage, heat transfer to a warmer wall.
-        s.params.load.spring_stiffness = 800.0;
-        s.params.load.spring_position = 0.1;
-        s.params.load.inclination = 0.3;
-        s.params.cylinder.rod_diameter = 8e-3;
-        s.params.cylinder.rod_side = crate::params::RodSide::Two;
-        s.params.thermodynamics.model = ThermodynamicModel::Energy;
+        // Every term on, and heat transfer to a warmer wall.
+        let mut s = crate::jacobian_check::every_term(ThermodynamicModel::Energy);
         s.params.thermodynamics.heat_transfer_coefficient = 40.0;
         s.params.thermodynamics.wall_temperature = 310.0;
         s.validate().expect("valid");

@@ -227,7 +227,6 @@ mod tests {
     use proptest::prelude::*;
 
     use crate::model::{Actuator, Mode, State};
-    use crate::params::Scenario;
     use crate::valve::{Openings, ValveCommand};
 
     fn actuator() -> Actuator {
@@ -235,16 +234,7 @@ mod tests {
     }
 
     fn actuator_on(level: crate::params::ThermodynamicModel) -> Actuator {
-        let mut s = Scenario::default();
-        // Every term on: spring, incline, rod on side 2, leakage (the default gap).
-        s.params.load.spring_stiffness = 800.0;
-        s.params.load.spring_position = 0.1;
-        s.params.load.inclination = 0.3;
-        s.params.cylinder.rod_diameter = 8e-3;
-        s.params.cylinder.rod_side = crate::params::RodSide::Two;
-        s.params.thermodynamics.model = level;
-        s.validate().expect("valid");
-        Actuator::new(&s.params)
+        Actuator::new(&crate::jacobian_check::every_term(level).params)
     }
 
     /// Equal up to rounding: the one pass groups the constant factors of the flows
@@ -324,13 +314,7 @@ mod tests {
     #[test]
     fn polytropic_with_unit_exponents_is_isothermal() {
         let iso = actuator();
-        let mut s = Scenario::default();
-        s.params.load.spring_stiffness = 800.0;
-        s.params.load.spring_position = 0.1;
-        s.params.load.inclination = 0.3;
-        s.params.cylinder.rod_diameter = 8e-3;
-        s.params.cylinder.rod_side = crate::params::RodSide::Two;
-        s.params.thermodynamics.model = crate::params::ThermodynamicModel::Polytropic;
+        let mut s = crate::jacobian_check::every_term(crate::params::ThermodynamicModel::Polytropic);
         (s.params.thermodynamics.alpha_in, s.params.thermodynamics.alpha_out) = (1.0, 1.0);
         s.params.thermodynamics.alpha_volume = 1.0;
         let poly = Actuator::new(&s.params);

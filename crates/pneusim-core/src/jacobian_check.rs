@@ -1,5 +1,21 @@
-//! Test support: an analytic Jacobian against central differences of the equations it
-//! differentiates (used by the one-pass and energy-level tests).
+//! Test support for the analytic Jacobians (the one pass and the energy level): a scenario
+//! with every term of the equations on, and a check against central differences.
+
+use crate::params::{Scenario, ThermodynamicModel};
+
+/// The default scenario on `level` with every term on: a spring, an incline, a rod on side 2,
+/// leakage (the default gap).
+pub(crate) fn every_term(level: ThermodynamicModel) -> Scenario {
+    let mut s = Scenario::default();
+    s.params.load.spring_stiffness = 800.0;
+    s.params.load.spring_position = 0.1;
+    s.params.load.inclination = 0.3;
+    s.params.cylinder.rod_diameter = 8e-3;
+    s.params.cylinder.rod_side = crate::params::RodSide::Two;
+    s.params.thermodynamics.model = level;
+    s.validate().expect("valid");
+    s
+}
 
 /// Checks `jacobian` against central differences of `f` at `y`, for the columns `first..N`,
 /// with steps of 1e-6 of each state's scale and in units of the scales
