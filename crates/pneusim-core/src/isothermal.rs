@@ -80,14 +80,14 @@ impl Actuator {
         // The weight of a flow into a chamber: 1 isothermal; polytropic α_in where it flows
         // in (> 0), α_out where it flows out, as ChamberInflows::split sorts them.
         // (With POLYTROPIC false the weights are the constant 1 and vanish from the code.)
-        let (alpha_in, alpha_out, _) = self.paper_exponents.unwrap_or((1.0, 1.0, 1.0));
+        let th = &self.params.thermodynamics;
         let w = |m: f64| {
             if !POLYTROPIC {
                 1.0
             } else if m > 0.0 {
-                alpha_in
+                th.alpha_in
             } else {
-                alpha_out
+                th.alpha_out
             }
         };
         let (ws1, we1, wg1, ws2, we2, wg2) = (w(qs1.0), w(-qe1.0), w(-g), w(qs2.0), w(-qe2.0), w(g));
@@ -119,7 +119,7 @@ impl Actuator {
     ) -> [f64; 4] {
         // Each level's pass compiled on its own (const POLYTROPIC), so that the isothermal one
         // carries no weights.
-        if self.paper_exponents.is_some() {
+        if self.is_polytropic() {
             let flows = self.paper_flows::<false, true>(y[2], y[3], o, regimes);
             self.paper_state_derivatives::<true>(y, &flows, mode, direction)
         } else {
@@ -161,7 +161,13 @@ impl Actuator {
     /// The exponent of the volume term: 1 isothermal, α_v polytropic.
     #[inline(always)]
     fn paper_volume_exponent<const POLYTROPIC: bool>(&self) -> f64 {
-        if POLYTROPIC { self.paper_exponents.map_or(1.0, |(_, _, alpha_v)| alpha_v) } else { 1.0 }
+        if POLYTROPIC { self.params.thermodynamics.alpha_volume } else { 1.0 }
+    }
+
+    /// Whether the one pass runs on the polytropic level (else the isothermal one).
+    #[inline(always)]
+    fn is_polytropic(&self) -> bool {
+        self.params.thermodynamics.model == crate::params::ThermodynamicModel::Polytropic
     }
 
     /// [`Actuator::paper_derivatives`] and its Jacobian ∂f/∂y, from one evaluation of the flows.
@@ -174,7 +180,7 @@ impl Actuator {
         mode: Mode,
         direction: f64,
     ) -> ([f64; 4], [[f64; 4]; 4]) {
-        if self.paper_exponents.is_some() {
+        if self.is_polytropic() {
             self.paper_derivatives_and_jacobian_on::<true>(y, o, regimes, mode, direction)
         } else {
             self.paper_derivatives_and_jacobian_on::<false>(y, o, regimes, mode, direction)

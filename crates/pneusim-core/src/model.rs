@@ -148,8 +148,6 @@ pub struct Actuator {
     /// The orifice law when the one-pass equations of [`crate::isothermal`] apply: isothermal
     /// or polytropic level, orifice law, the paper's four states.
     pub(crate) paper_law: Option<OrificeLaw>,
-    /// On the polytropic level, (α_in, α_out, α_v) for those equations; `None` isothermal.
-    pub(crate) paper_exponents: Option<(f64, f64, f64)>,
     /// Cq·a_max/√T of a fully open valve path at the gas temperature (orifice law).
     pub(crate) valve_coefficient: f64,
 }
@@ -193,7 +191,6 @@ impl Actuator {
             leakage_coefficient,
             layout: Layout::MECHANICAL,
             paper_law: None,
-            paper_exponents: None,
             valve_coefficient: f64::NAN,
         }
         .with_layout()
@@ -208,16 +205,9 @@ impl Actuator {
         };
         if let FlowLaw::Orifice { law, max_area } = self.flow {
             self.valve_coefficient = law.coefficient(max_area, self.params.gas.temperature);
-            let th = &self.params.thermodynamics;
-            if self.layout == Layout::MECHANICAL {
-                match th.model {
-                    ThermodynamicModel::Isothermal => self.paper_law = Some(law),
-                    ThermodynamicModel::Polytropic => {
-                        self.paper_law = Some(law);
-                        self.paper_exponents = Some((th.alpha_in, th.alpha_out, th.alpha_volume));
-                    }
-                    ThermodynamicModel::Energy => {}
-                }
+            let energy = self.params.thermodynamics.model == ThermodynamicModel::Energy;
+            if !energy && self.layout == Layout::MECHANICAL {
+                self.paper_law = Some(law);
             }
         }
         self
