@@ -88,9 +88,9 @@ impl Actuator {
             j[1][2] = self.area_1 / load.mass;
             j[1][3] = -self.area_2 / load.mass;
         }
-        // A valve path from node u to node d; `sign` +1 into the chamber (supply), −1 out of
-        // it (exhaust); `chamber` 0 or 1 its chamber, `index_up`/`index_down` the pressure
-        // indices (0, 1) of u and d among (p1, p2, T1, T2), or None for ps, pa.
+        // Valve path k from node u to node d, as the chamber's flow term: `sign` +1 for a
+        // supply path (into the chamber, whose pressure is p_down), −1 for an exhaust path
+        // (out of it, p_up); `chamber` 0 or 1; `into` whether the path leads into the chamber.
         let path = |k: usize, pu: f64, pd: f64, open: f64, sign: f64, chamber: usize, into: bool| -> Term {
             // Upstream temperature of the actual direction: the chamber's when it flows out.
             let chamber_t = [t1, t2][chamber];
@@ -127,8 +127,10 @@ impl Actuator {
 
         let cyl = &self.params.cylinder;
         let th = &self.params.thermodynamics;
+        // dA_w,1/dx = π·D = −dA_w,2/dx (Actuator::wall_areas).
         let perimeter = std::f64::consts::PI * cyl.bore;
         let (v1, v2) = self.volumes(x);
+        let (wall_1, wall_2) = self.wall_areas(x);
         let velocity = if free { v } else { 0.0 };
         // (terms, p, T, V, V', V̇, ∂V̇/∂v, A_w, A_w') per chamber.
         let chambers = [
@@ -140,7 +142,7 @@ impl Actuator {
                 self.area_1,
                 self.area_1 * velocity,
                 self.area_1,
-                2.0 * self.area_1 + perimeter * (x + cyl.dead_volume_1 / self.area_1),
+                wall_1,
                 perimeter,
             ),
             (
@@ -151,7 +153,7 @@ impl Actuator {
                 -self.area_2,
                 -self.area_2 * velocity,
                 -self.area_2,
-                2.0 * self.area_2 + perimeter * (cyl.stroke - x + cyl.dead_volume_2 / self.area_2),
+                wall_2,
                 -perimeter,
             ),
         ];

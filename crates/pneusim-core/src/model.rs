@@ -213,6 +213,21 @@ impl Actuator {
         self
     }
 
+    /// Heat-transfer wall areas of the chambers on the energy level (MODEL.md §13),
+    /// A_w,1 = 2A1 + π·D·(x + V01/A1), A_w,2 = 2A2 + π·D·(L − x + V02/A2) [m²]: the two end
+    /// faces and the barrel over the chamber's length, dead volume included. dA_w,1/dx = π·D =
+    /// −dA_w,2/dx.
+    #[inline]
+    pub fn wall_areas(&self, x: f64) -> (f64, f64) {
+        let cyl = &self.params.cylinder;
+        let perimeter = std::f64::consts::PI * cyl.bore;
+        let (a1, a2) = (self.area_1, self.area_2);
+        (
+            2.0 * a1 + perimeter * (x + cyl.dead_volume_1 / a1),
+            2.0 * a2 + perimeter * (cyl.stroke - x + cyl.dead_volume_2 / a2),
+        )
+    }
+
     /// Chamber volumes V1 = V01 + A1·x, V2 = V02 + A2·(L − x) [m³] (A1 = A2 = A rodless).
     #[inline]
     pub fn volumes(&self, x: f64) -> (f64, f64) {
@@ -558,11 +573,7 @@ impl Actuator {
         let (qe2, te2) = q(3, s.p2, pa, o.exhaust_2, s.t2, t);
         let tg = if s.p1 >= s.p2 { s.t1 } else { s.t2 };
         let g = self.leakage(s.p1, s.p2) * t / tg;
-        let cyl = &self.params.cylinder;
-        let perimeter = std::f64::consts::PI * cyl.bore;
-        let (a1, a2) = (self.area_1, self.area_2);
-        let wall_1 = 2.0 * a1 + perimeter * (s.x + cyl.dead_volume_1 / a1);
-        let wall_2 = 2.0 * a2 + perimeter * (cyl.stroke - s.x + cyl.dead_volume_2 / a2);
+        let (wall_1, wall_2) = self.wall_areas(s.x);
         // dp/dt = (γ·R·Σṁ·T_up + (γ − 1)·Q̇ − γ·p·dV/dt)/V and dT/dt = T·(ṗ/p + V̇/V − ṁ/m) with
         // m = p·V/(R·T), i.e. T·(ṗ + (p·V̇ − ṁ·R·T)/V)/p: two divisions per chamber.
         let chamber = |p: f64, temp: f64, vol: f64, dvol: f64, flows: [(f64, f64); 3], wall: f64| {
