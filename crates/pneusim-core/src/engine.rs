@@ -253,12 +253,28 @@ pub(crate) struct StepOutcome {
     pub event: Option<(f64, Event)>,
 }
 
+/// How the step after a restart is sized.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum NextStep {
+    /// Chosen afresh from the derivatives there (Hairer, Nørsett & Wanner I, §II.4), as at
+    /// t = 0. After a discontinuity (a command, an impact, a release, ...) the last step's size
+    /// says nothing about what follows: a port opened after a long quiet phase starts a
+    /// transient of tens of µs, and a kept step of 0.25 s would cover it with one
+    /// polynomial of the dense output.
+    Afresh,
+    /// The last step's proposal: where only the branch of a flow law or of the spool's rate
+    /// limit changes, the solution is smooth across the restart.
+    Kept,
+}
+
 /// A solver of some state size, as the driver uses it.
 pub(crate) trait Engine {
     fn t(&self) -> f64;
     fn state(&self, temperature: f64) -> State;
     fn interpolate(&self, t: f64, temperature: f64) -> State;
-    fn restart(&mut self, t: f64, s: &State);
+    /// Restarts at `(t, s)`. `step` says how the next step size is chosen: afresh, as at
+    /// t = 0, after a discontinuity; kept where the right-hand side only changes branch.
+    fn restart(&mut self, t: f64, s: &State, step: NextStep);
     fn stats(&self) -> Stats;
     /// Takes one accepted step (not past `t_end`) and locates the earliest event in it.
     fn step(&mut self, phase: &Phase, t_end: f64, watches: &[PositionWatch]) -> Result<StepOutcome, Error>;
@@ -325,8 +341,12 @@ where
         self.layout.read(&self.ode.interpolate(t), temperature)
     }
 
-    fn restart(&mut self, t: f64, s: &State) {
-        self.ode.restart(t, self.layout.vector::<N>(s));
+    fn restart(&mut self, t: f64, s: &State, step: NextStep) {
+        let y = self.layout.vector::<N>(s);
+        match step {
+            NextStep::Afresh => self.ode.restart_with_step(t, y, None),
+            NextStep::Kept => self.ode.restart(t, y),
+        }
     }
 
     fn stats(&self) -> Stats {

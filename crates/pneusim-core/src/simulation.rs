@@ -27,7 +27,7 @@
 use pneusim_ode::Options;
 
 pub use crate::engine::{EVENT_TIME_TOLERANCE, PositionWatch};
-use crate::engine::{Engine, Event, Phase, check_state, new_engine};
+use crate::engine::{Engine, Event, NextStep, Phase, check_state, new_engine};
 use crate::error::Error;
 use crate::model::{Actuator, Mode, State};
 pub use crate::output::{OutputGrid, Segment};
@@ -153,12 +153,12 @@ impl Simulation {
         })
     }
 
-    /// Restarts the solver at `(t, s)`, with each valve path on the branch of the flow law
-    /// its pressures are on.
+    /// Restarts the solver at `(t, s)` after a discontinuity, with each valve path on the
+    /// branch of the flow law its pressures are on; the next step is sized afresh.
     fn restart(&mut self, t: f64, s: &State) {
         self.regimes = self.actuator.regimes(s);
         self.spool_push = self.actuator.spool.push(s.spool, s.spool_rate, self.spool_command);
-        self.engine.restart(t, s);
+        self.engine.restart(t, s, NextStep::Afresh);
     }
 
     /// Current time [s].
@@ -360,7 +360,7 @@ impl Simulation {
                 Event::Regime { path, up } => {
                     // A valve path crosses to the next branch of its flow law; the step so far
                     // saw the smooth continuation of the old one (crate::regime).
-                    self.engine.restart(te, &ye);
+                    self.engine.restart(te, &ye, NextStep::Kept);
                     self.regime_switches += 1;
                     let r = self.regimes[path];
                     self.regimes[path] = if up { r.up() } else { r.down() };
@@ -372,7 +372,7 @@ impl Simulation {
                 }
                 Event::SpoolPush => {
                     // The spool acceleration changes sign: the other branch of the rate limit.
-                    self.engine.restart(te, &ye);
+                    self.engine.restart(te, &ye, NextStep::Kept);
                     self.spool_push = -self.spool_push;
                 }
                 Event::Stick => {
