@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 
 use pneusim_core::error::Error as CoreError;
 use pneusim_core::params::Scenario;
-use pneusim_core::run::{RunOutput, run};
+use pneusim_core::run::{RefinementCause, RunOutput, run};
 use pneusim_scenario::ScenarioError;
 
 /// A scenario ready to run, with where it came from.
@@ -137,13 +137,21 @@ pub fn run_all(inputs: &[Input]) -> Result<Vec<RunOutput>, Failure> {
         );
         if let Some(f) = &r.refinement {
             let unit = r.trace.columns.iter().find(|c| c.name == f.column).map_or("", |c| c.unit);
+            let why = match f.cause {
+                RefinementCause::Range => format!(
+                    "{} varies by only {} {unit}",
+                    f.column,
+                    pneusim_core::parameters::short_number(f.range)
+                ),
+                RefinementCause::Release(timing) => format!(
+                    "v after the release at t = {} s depends on its timing, uncertain by {:.1e} s",
+                    pneusim_core::parameters::short_number(timing.t),
+                    timing.time_bound
+                ),
+            };
             eprintln!(
-                "      {} varies by only {} {unit}: repeated with rtol = {:.2e}, atol = {:.2e} to resolve it to {:.0e} of its range",
-                f.column,
-                pneusim_core::parameters::short_number(f.range),
-                f.rtol,
-                f.atol,
-                f.target
+                "      {why}: repeated with rtol = {:.2e}, atol = {:.2e} to resolve {} to {:.0e} of its range",
+                f.rtol, f.atol, f.column, f.target
             );
         }
         out.push(r);

@@ -251,6 +251,9 @@ pub(crate) struct StepOutcome {
     pub t1: f64,
     /// The earliest event in (t0, t1], with its located time.
     pub event: Option<(f64, Event)>,
+    /// Where the release margin crosses zero in the step: its mean rate over the step
+    /// (m(t1) − m(t0))/(t1 − t0) [N/s]; 0 otherwise.
+    pub margin_rate: f64,
 }
 
 /// How the step after a restart is sized.
@@ -375,6 +378,7 @@ where
         let stroke = phase.actuator.params.cylinder.stroke;
         // At a stop: released when the margin becomes strictly positive.
         let mut first: Option<(f64, Event)> = None;
+        let mut margin_rate = 0.0;
         if phase.mode != Mode::Free {
             let (a, mode) = (phase.actuator, phase.mode);
             let margin = |t: f64, y: &[f64; N]| a.release_margin(&layout.read(y, temperature), mode, t);
@@ -382,6 +386,7 @@ where
             if m0 <= 0.0 && m1 > 0.0 {
                 let g = |t| margin(t, &self.ode.interpolate(t));
                 first = Some((locate_root(g, t0, m0, t1, m1, EVENT_TIME_TOLERANCE), Event::Release));
+                margin_rate = (m1 - m0) / (t1 - t0);
             }
         }
         // Most root functions bracket nothing in most steps: that test is inlined (`may_cross`),
@@ -489,7 +494,7 @@ where
                 }
             }
         }
-        Ok(StepOutcome { t1, event: first })
+        Ok(StepOutcome { t1, event: first, margin_rate })
     }
 
     fn segment(&self, instants: std::ops::Range<usize>, interval: f64, pinned: Option<f64>) -> Segment {

@@ -4,7 +4,7 @@
 use crate::error::Error;
 use crate::model::Layout;
 use crate::params::{Command, Scenario, Trigger};
-use crate::simulation::{OutputGrid, PositionWatch, Simulation, Statistics, Stop};
+use crate::simulation::{OutputGrid, PositionWatch, ReleaseTiming, Simulation, Statistics, Stop};
 use crate::trace::{Column, Trace};
 
 /// Result of a run.
@@ -36,8 +36,15 @@ pub struct RunOutput {
 /// aims with a margin (3·w), so that a column whose worst case is just inside the target is
 /// not run twice. Columns that do not vary (x and v of a piston held at a stop, or by less
 /// than 1e-9 of their scale and magnitude, which is rounding) need nothing.
+///
+/// The velocity is also checked against the timing of the run's releases from a stop
+/// ([`ReleaseTiming`]): its bound a·δt is held below the same target, with
+/// [`RELEASE_TRIGGER_PER_BOUND`] and [`RELEASE_ERROR_PER_BOUND`] in place of the two
+/// constants above.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Refinement {
+    /// What asked for the tightest tolerance.
+    pub cause: RefinementCause,
     /// The column that asked for the tightest tolerance.
     pub column: &'static str,
     /// Its range in the first run [its unit].
@@ -49,6 +56,16 @@ pub struct Refinement {
     /// The accuracy aimed at, as a fraction of the column's range: [`RANGE_ACCURACY_PER_RTOL`]
     /// times the scenario's rtol (1e-4 at the default).
     pub target: f64,
+}
+
+/// Why a run was repeated ([`Refinement`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum RefinementCause {
+    /// The column's range is small for its error bound.
+    Range,
+    /// The velocity after this release depends on its timing, which the pressures' errors
+    /// make uncertain (the timing at the first run's tolerances).
+    Release(ReleaseTiming),
 }
 
 /// Output errors are held below this many rtol of each column's range (100: 1e-4 at the
@@ -66,6 +83,16 @@ pub const ERROR_PER_BOUND: f64 = 3.0;
 /// 13.8 K, and an error of 1.6e-5 of that range against a 1e-10 solution).
 pub const TRIGGER_ERROR_PER_BOUND: f64 = 1.5;
 
+/// The velocity error after a release, as a multiple of its bound a·δt
+/// ([`ReleaseTiming`]), that a [`Refinement`] allows for: the bound assumes the worst sum of
+/// the two pressures' errors, and against 1e-10 solutions the error measured was at most
+/// 0.37 of it (30 creeping releases at openings of 1–15 %, 60 random scenarios).
+pub const RELEASE_ERROR_PER_BOUND: f64 = 1.0;
+
+/// The velocity error per bound a·δt at which a [`Refinement`] for a release is triggered:
+/// the largest measured (0.37), rounded up.
+pub const RELEASE_TRIGGER_PER_BOUND: f64 = 0.5;
+
 /// A [`Refinement`] tightens rtol to no less than this.
 pub const TIGHTEST_RTOL: f64 = 1e-10;
 
@@ -78,8 +105,10 @@ const NOT_VARYING: f64 = 10.0 * TIGHTEST_RTOL;
 pub fn run(scenario: &Scenario) -> Result<RunOutput, Error> {
     scenario.validate()?;
     let (rtol, atol) = (scenario.simulation.rtol, scenario.simulation.atol);
-    let (first, extremes) = run_with(scenario, rtol, atol)?;
-    let Some((column, range, factor)) = refinement_factor(&first.trace, &extremes, rtol, atol) else {
+    let (first, extremes, release) = run_with(scenario, rtol, atol)?;
+    let Some((cause, column, range, factor)) =
+        refinement_factor(&first.trace, &extremes, release, rtol, atol)
+    else {
         return Ok(first);
     };
     let factor = factor.max(TIGHTEST_RTOL / rtol);
@@ -89,21 +118,23 @@ pub fn run(scenario: &Scenario) -> Result<RunOutput, Error> {
     }
     let target = RANGE_ACCURACY_PER_RTOL * rtol;
     let (rtol, atol) = (rtol * factor, atol * factor);
-    let (mut out, _) = run_with(scenario, rtol, atol)?;
-    out.refinement = Some(Refinement { column, range, rtol, atol, target });
+    let (mut out, _, _) = run_with(scenario, rtol, atol)?;
+    out.refinement = Some(Refinement { cause, column, range, rtol, atol, target });
     Ok(out)
 }
 
 /// The factor f < 1 for rtol and atol that would bring each column's error bound below
 /// [`RANGE_ACCURACY_PER_RTOL`]·rtol of its range, with the column and range that need the
 /// smallest; `None` if every column is resolved already. `ends` holds the state columns'
-/// extremes and scales (x, v, p1, p2, then the trace's columns after the force).
+/// extremes and scales (x, v, p1, p2, then the trace's columns after the force); `release` is
+/// the run's release with the most sensitive timing.
 fn refinement_factor(
     trace: &Trace,
     ends: &Extremes,
+    release: Option<ReleaseTiming>,
     rtol: f64,
     atol: f64,
-) -> Option<(&'static str, f64, f64)> {
+) -> Option<(RefinementCause, &'static str, f64, f64)> {
     let target = RANGE_ACCURACY_PER_RTOL * rtol;
     let n = ends.scales.len();
     // (trace column, range, error bound) of the state columns (trace columns 1–4, then 6 …)
@@ -116,16 +147,24 @@ fn refinement_factor(
     }
     let force_bound = ends.areas.0 * bounds[2].2 + ends.areas.1 * bounds[3].2;
     bounds.push((5, ends.force.1 - ends.force.0, force_bound));
-    let mut worst: Option<(&'static str, f64, f64)> = None;
-    for (column, range, bound) in bounds {
+    let mut worst: Option<(RefinementCause, &'static str, f64, f64)> = None;
+    let mut consider = |cause, column: usize, range: f64, bound: f64, (trigger, aim): (f64, f64)| {
         // A range below the resolution of the tightest tolerance is rounding, not variation.
         let varies = range > NOT_VARYING * bound / (atol + rtol).max(f64::MIN_POSITIVE);
-        if varies && TRIGGER_ERROR_PER_BOUND * bound > target * range {
-            let factor = target * range / (ERROR_PER_BOUND * bound);
-            if worst.is_none_or(|(_, _, f)| factor < f) {
-                worst = Some((trace.columns[column].name, range, factor));
+        if varies && trigger * bound > target * range {
+            let factor = target * range / (aim * bound);
+            if worst.is_none_or(|(_, _, _, f)| factor < f) {
+                worst = Some((cause, trace.columns[column].name, range, factor));
             }
         }
+    };
+    let v_range = ends.hi[1] - ends.lo[1];
+    for (column, range, bound) in bounds {
+        consider(RefinementCause::Range, column, range, bound, (TRIGGER_ERROR_PER_BOUND, ERROR_PER_BOUND));
+    }
+    if let Some(r) = release {
+        let constants = (RELEASE_TRIGGER_PER_BOUND, RELEASE_ERROR_PER_BOUND);
+        consider(RefinementCause::Release(r), 2, v_range, r.velocity_bound, constants);
     }
     worst
 }
@@ -160,7 +199,13 @@ impl Extremes {
 }
 
 /// Runs `scenario` (validated) with tolerances `rtol`, `atol`.
-fn run_with(scenario: &Scenario, rtol: f64, atol: f64) -> Result<(RunOutput, Extremes), Error> {
+/// Also returns the extremes of the states and the force, and the release whose timing is
+/// most sensitive.
+fn run_with(
+    scenario: &Scenario,
+    rtol: f64,
+    atol: f64,
+) -> Result<(RunOutput, Extremes, Option<ReleaseTiming>), Error> {
     let sim_settings = &crate::params::SimulationSettings { rtol, atol, ..scenario.simulation };
     let mut sim = Simulation::new(&scenario.params, &scenario.initial, sim_settings)?;
     let mut grid = OutputGrid::new(sim_settings.duration, sim_settings.output_interval);
@@ -212,7 +257,8 @@ fn run_with(scenario: &Scenario, rtol: f64, atol: f64) -> Result<(RunOutput, Ext
     }
     debug_assert_eq!(states[0].len(), n, "every output instant sampled");
     let trace = trace_of(states, layout, &grid, areas);
-    Ok((RunOutput { trace, statistics: sim.statistics(), fired_at, refinement: None }, extremes))
+    let out = RunOutput { trace, statistics: sim.statistics(), fired_at, refinement: None };
+    Ok((out, extremes, sim.release_timing()))
 }
 
 /// The trace t, x, v, p1, p2, force (then T1, T2 on the energy level) from the sampled

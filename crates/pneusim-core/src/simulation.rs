@@ -92,6 +92,28 @@ pub struct Simulation {
     cushion: crate::cushion::Active,
     /// The branch of the flow law each valve path is on ([`crate::regime`]).
     regimes: Regimes,
+    /// (rtol, atol) of the solver.
+    tolerances: (f64, f64),
+    /// The release whose timing is most sensitive to the pressures' errors.
+    release_timing: Option<ReleaseTiming>,
+}
+
+/// How much the output may owe to the timing of a release from a stop (or from sticking).
+///
+/// The release is located where the margin m (the net force beyond the breakaway force)
+/// crosses zero, and m is computed from the pressures, which the solver knows only to about
+/// w = atol·scale + rtol·|p| each. So the release time is uncertain by about
+/// δt = (A1·w1 + A2·w2)/|ṁ|, and at the release dv/dt jumps from 0 to a = F_net/M: v after it
+/// is uncertain by about a·δt. A margin that rises slowly (a piston that creeps off a stop
+/// as a 1 % opening fills a chamber) makes δt large.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ReleaseTiming {
+    /// Time of the release [s].
+    pub t: f64,
+    /// δt, at the simulation's tolerances [s].
+    pub time_bound: f64,
+    /// a·δt [m/s].
+    pub velocity_bound: f64,
 }
 
 impl Simulation {
@@ -147,6 +169,8 @@ impl Simulation {
             direction,
             stuck_position,
             spool_command: 0.0,
+            tolerances: (settings.rtol, settings.atol),
+            release_timing: None,
             spool_push,
             cushion,
             regimes,
@@ -159,6 +183,29 @@ impl Simulation {
         self.regimes = self.actuator.regimes(s);
         self.spool_push = self.actuator.spool.push(s.spool, s.spool_rate, self.spool_command);
         self.engine.restart(t, s, NextStep::Afresh);
+    }
+
+    /// Keeps the release at `t` from state `s` if its timing is the most sensitive so far
+    /// ([`ReleaseTiming`]); `margin_rate` is ṁ there [N/s].
+    fn note_release(&mut self, t: f64, s: &State, margin_rate: f64) {
+        let (rtol, atol) = self.tolerances;
+        let a = &self.actuator;
+        let scale = a.state_scales::<4>()[2];
+        let bound = |p: f64| atol * scale + rtol * p.abs();
+        let margin_bound = a.area_1 * bound(s.p1) + a.area_2 * bound(s.p2);
+        let time_bound = margin_bound / margin_rate.abs().max(f64::MIN_POSITIVE);
+        let acceleration = a.derivatives(s, &self.openings, Mode::Free).v.abs();
+        let velocity_bound = acceleration * time_bound;
+        if velocity_bound.is_finite() && self.release_timing.is_none_or(|r| velocity_bound > r.velocity_bound)
+        {
+            self.release_timing = Some(ReleaseTiming { t, time_bound, velocity_bound });
+        }
+    }
+
+    /// The release whose timing is most sensitive to the pressures' errors so far, if there
+    /// was one ([`ReleaseTiming`]).
+    pub fn release_timing(&self) -> Option<ReleaseTiming> {
+        self.release_timing
     }
 
     /// Current time [s].
@@ -345,6 +392,7 @@ impl Simulation {
                     };
                     self.direction = self.actuator.slide_direction(&State { v: 0.0, ..released }, te);
                     self.mode = Mode::Free;
+                    self.note_release(te, &released, outcome.margin_rate);
                     self.restart(te, &released);
                 }
                 Event::Cushion(k) => {

@@ -202,3 +202,41 @@ fn the_step_after_a_discontinuity_is_sized_afresh() {
         }
     }
 }
+
+/// A piston at its left stop with both chambers at the supply pressure and a 1 % opening
+/// (u = 0.01) against a load of 10 N: chamber 2 empties so slowly that the margin
+/// A·(p1 − p2) − F − F_C rises at only 27 N/s when the piston is released at t = 0.47 s.
+/// An error of 0.1 Pa in p1 − p2 then moves the release by 2 µs, and dv/dt jumps to
+/// F_C/M = 2.5 m/s² there, while v ranges over only 2 mm/s.
+fn creeping_release() -> Scenario {
+    let mut s = Scenario::default();
+    s.params.cylinder.stroke = 0.2;
+    s.params.load.coulomb_friction = 5.0;
+    s.params.load.force = 10.0;
+    s.initial.position = 0.0;
+    s.initial.p1 = 6e5;
+    s.initial.p2 = 6e5;
+    s.simulation.duration = 0.5;
+    s.commands = vec![Command { trigger: Trigger::Time(0.0), action: ValveCommand::Spool(0.01) }];
+    s
+}
+
+#[test]
+fn a_release_whose_timing_decides_the_velocity_is_resolved() {
+    // Repeated only for x's small range (57 µm), v was 1.5e-4 of its range off just after
+    // the release.
+    let s = creeping_release();
+    let out = run(&s).unwrap();
+    let fine = run(&common::tight(s.clone())).unwrap();
+    for (name, range, rel) in deviations(&out, &fine) {
+        println!("{name}: range {range:e}, worst deviation {rel:.2e}");
+        assert!(rel <= 5e-5, "{name}: {rel:e} of its range {range:e}");
+    }
+    let refinement = out.refinement.clone().expect("the run is repeated with tighter tolerances");
+    println!("{refinement:?}");
+    let pneusim_core::run::RefinementCause::Release(timing) = refinement.cause else {
+        panic!("repeated for {:?}", refinement.cause);
+    };
+    assert_eq!(refinement.column, "v");
+    assert!((timing.t - 0.4687).abs() < 1e-3, "released at {} s", timing.t);
+}
