@@ -217,3 +217,22 @@ fn run_says_when_it_repeats_with_tighter_tolerances() {
     assert!(err.contains("p2 varies by only 194.0") && err.contains("to 1e-4 of its range"), "{err}");
     assert!(out.join("load_too_large_held.csv").exists());
 }
+
+#[test]
+fn run_says_when_a_release_asks_for_tighter_tolerances() {
+    // A piston creeping off its left stop (a golden scenario): v after the release depends on
+    // its timing, and `run` names the release and what it asks for.
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../tools/reference/scenarios/creeping_release_left_stop.toml"
+    );
+    let out = dir.path().join("out");
+    let o = pneusim(&["run", scenario, "--out", out.to_str().unwrap(), "--no-plot"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let err = stderr(&o);
+    assert!(
+        err.contains("v after the release at t = 0.4686") && err.contains("resolve v to 1e-4 of its range"),
+        "{err}"
+    );
+}
