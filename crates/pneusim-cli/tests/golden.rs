@@ -102,11 +102,13 @@ golden! {
     retract_full_from_right: "tools/reference/scenarios", 1e-4;
     trigger_below_retract: "tools/reference/scenarios", 1e-4;
     zero_coulomb_release_at_right_stop: "tools/reference/scenarios", 1e-4;
-    // Held to 5e-5, which each fails without what it tests: the velocity after a creeping
-    // release depends on its timing (run::RefinementCause::Release; 7.7e-5 without), and the
-    // step after a discontinuity is sized afresh (engine::NextStep; 1.07e-4 and 8.8e-5 with
-    // the last step's size kept).
+    // Held to 5e-5, which each fails without what it tests. Releases: located from a step
+    // taken again to end there, and a repeat at tighter tolerances where their timing decides
+    // the velocity (creeping_release_left_stop: 7.7e-5 without both;
+    // release_light_piston_high_friction: 1.13e-4 without the repeat). The step after a
+    // discontinuity sized afresh (1.07e-4 and 8.8e-5 with the last step's size kept).
     creeping_release_left_stop: "tools/reference/scenarios", 5e-5;
+    release_light_piston_high_friction: "tools/reference/scenarios", 5e-5;
     exhaust_opened_after_quiet_phase: "tools/reference/scenarios", 5e-5;
     impact_small_dead_volume: "tools/reference/scenarios", 5e-5;
     // MODEL.md §13–14: polytropic and energy levels, ISO 6358 flow (energy adds T1, T2).

@@ -357,6 +357,40 @@ where
     }
 
     fn step(&mut self, phase: &Phase, t_end: f64, watches: &[PositionWatch]) -> Result<StepOutcome, Error> {
+        let t0 = self.ode.t();
+        let outcome = self.step_once(phase, t_end, watches)?;
+        match outcome.event {
+            Some((te, Event::Release)) if te > t0 && te < outcome.t1 => {
+                // The release was located on the dense output, whose error inside a long
+                // step (a stiff chamber in quasi-equilibrium at a stop) can be many times
+                // the error at the step's end, and the margin's zero moves with it. So the
+                // step is taken again, to end at the located time: there the state is as
+                // accurate as at any step's end, and a release still ahead is found near
+                // the start of the next step, where the dense output is accurate too.
+                self.ode.undo_step();
+                self.step_once(phase, te, watches)
+            }
+            _ => Ok(outcome),
+        }
+    }
+
+    fn segment(&self, instants: std::ops::Range<usize>, interval: f64, pinned: Option<f64>) -> Segment {
+        Segment::new(instants, interval, &self.ode.dense_step(), pinned, self.layout)
+    }
+}
+
+impl<const N: usize> Solver<N>
+where
+    for<'a> Phase<'a>: OdeSystem<N>,
+{
+    /// One accepted step and the earliest event in it ([`Engine::step`] without the retake
+    /// of a release).
+    fn step_once(
+        &mut self,
+        phase: &Phase,
+        t_end: f64,
+        watches: &[PositionWatch],
+    ) -> Result<StepOutcome, Error> {
         let layout = self.layout;
         let t0 = self.ode.t();
         let y0 = *self.ode.y();
@@ -495,10 +529,6 @@ where
             }
         }
         Ok(StepOutcome { t1, event: first, margin_rate })
-    }
-
-    fn segment(&self, instants: std::ops::Range<usize>, interval: f64, pinned: Option<f64>) -> Segment {
-        Segment::new(instants, interval, &self.ode.dense_step(), pinned, self.layout)
     }
 }
 

@@ -84,14 +84,15 @@ pub const ERROR_PER_BOUND: f64 = 3.0;
 pub const TRIGGER_ERROR_PER_BOUND: f64 = 1.5;
 
 /// The velocity error after a release, as a multiple of its bound a·δt
-/// ([`ReleaseTiming`]), that a [`Refinement`] allows for: the bound assumes the worst sum of
-/// the two pressures' errors, and against 1e-10 solutions the error measured was at most
-/// 0.37 of it (30 creeping releases at openings of 1–15 %, 60 random scenarios).
-pub const RELEASE_ERROR_PER_BOUND: f64 = 1.0;
+/// ([`ReleaseTiming`]), that a [`Refinement`] allows for. The bound takes one error bound w
+/// per pressure; against 1e-10 solutions the velocity error within 5 ms after a release was
+/// at most 1.13 of it (84 releases of 330 random scenarios, among them 30 creeping ones at
+/// openings of 1–15 %; all but one below 0.34), so this aims with a margin.
+pub const RELEASE_ERROR_PER_BOUND: f64 = 2.5;
 
 /// The velocity error per bound a·δt at which a [`Refinement`] for a release is triggered:
-/// the largest measured (0.37), rounded up.
-pub const RELEASE_TRIGGER_PER_BOUND: f64 = 0.5;
+/// the largest measured (1.13), rounded up.
+pub const RELEASE_TRIGGER_PER_BOUND: f64 = 1.2;
 
 /// A [`Refinement`] tightens rtol to no less than this.
 pub const TIGHTEST_RTOL: f64 = 1e-10;

@@ -223,8 +223,8 @@ fn creeping_release() -> Scenario {
 
 #[test]
 fn a_release_whose_timing_decides_the_velocity_is_resolved() {
-    // Repeated only for x's small range (57 µm), v was 1.5e-4 of its range off just after
-    // the release.
+    // Repeated only for x's small range (57 µm), and with the release located on the dense
+    // output, v was 1.5e-4 of its range off just after the release.
     let s = creeping_release();
     let out = run(&s).unwrap();
     let fine = run(&common::tight(s.clone())).unwrap();
@@ -239,4 +239,26 @@ fn a_release_whose_timing_decides_the_velocity_is_resolved() {
     };
     assert_eq!(refinement.column, "v");
     assert!((timing.t - 0.4687).abs() < 1e-3, "released at {} s", timing.t);
+}
+
+/// The release time of `s` (one command at t = 0) through the stepping API, which runs at the
+/// tolerances it is given.
+fn release_time(s: &Scenario) -> f64 {
+    let mut sim = common::sim(s);
+    sim.command(&s.commands[0].action).unwrap();
+    sim.advance_to(s.simulation.duration).unwrap();
+    sim.release_timing().expect("released").t
+}
+
+#[test]
+fn a_release_is_located_from_a_step_that_ends_there() {
+    // At the stop, p1 sits in quasi-equilibrium with the supply through a small dead volume:
+    // inside the solver's long steps its dense output is off by several pascals, and the
+    // release located on it was 1.3 µs late; the step taken again to end at the located time
+    // has its end as accurate as any step's (0.2 µs).
+    let s = creeping_release();
+    let t_default = release_time(&s);
+    let t_tight = release_time(&common::tight(s.clone()));
+    println!("release at {t_default} s, tight tolerances {t_tight} s: {:.2e} s apart", t_default - t_tight);
+    assert!((t_default - t_tight).abs() < 5e-7, "{t_default} vs {t_tight}");
 }

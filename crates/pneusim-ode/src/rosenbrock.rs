@@ -502,6 +502,27 @@ impl<const N: usize> Rosenbrock<N> {
         continuous_extension(&self.y_prev, &self.y, &self.q1, &self.q2, &self.q3, (t - self.t_prev) / dt)
     }
 
+    /// Takes back the last accepted step: the state returns to the step's start, the dense
+    /// history is dropped, and the next step is proposed at the size of the step taken back
+    /// (so that [`step`](Self::step) to an earlier `t_end` lands on it). It counts as a
+    /// rejected step. Nothing happens if there is no step to take back (after
+    /// [`new`](Self::new), a restart or an undo).
+    pub fn undo_step(&mut self) {
+        if self.t_prev == self.t {
+            return;
+        }
+        self.t = self.t_prev;
+        self.y = self.y_prev;
+        self.q1 = [0.0; N];
+        self.q2 = [0.0; N];
+        self.q3 = [0.0; N];
+        self.h_next = Some(self.h_last);
+        self.h_last = 0.0;
+        self.stats.accepted -= 1;
+        self.stats.rejected += 1;
+        self.accepted_since_restart = self.accepted_since_restart.saturating_sub(1);
+    }
+
     /// Restart at `(t, y)` after a discontinuity (e.g. an event reset): the
     /// dense history is dropped (`t_prev = t`), controller memory is reset,
     /// and the last proposed step size is kept as the next guess (clamped to

@@ -212,3 +212,35 @@ fn the_system_bound_on_the_step_is_honoured() {
     // Steps of at most 0.05 to reach y ≥ 0.95 (19), then of 0.002 from at most 1.05 (25).
     assert!(free <= 12 && bounded >= 19 + 25, "{free}, {bounded}");
 }
+
+#[test]
+fn undo_step_takes_back_one_step_and_retaking_it_lands_on_an_earlier_end() {
+    let tol = Tolerances::uniform(1e-8, 1e-10);
+    let mut s = Rosenbrock::new(0.0, [1.0, 0.0, 0.0, 1.0], tol, Options::default());
+    s.step(&Kepler, 10.0).unwrap();
+    s.step(&Kepler, 10.0).unwrap();
+    let (t0, y0) = (s.t(), *s.y());
+    s.step(&Kepler, 10.0).unwrap();
+    let (t1, y1, stats) = (s.t(), *s.y(), s.stats());
+    assert!(t1 > t0);
+
+    s.undo_step();
+    assert_eq!((s.t(), *s.y()), (t0, y0), "back at the step's start");
+    assert_eq!(s.stats().accepted, stats.accepted - 1);
+    assert_eq!(s.stats().rejected, stats.rejected + 1);
+    // Nothing more to take back.
+    s.undo_step();
+    assert_eq!((s.t(), *s.y()), (t0, y0));
+    assert_eq!(s.stats().accepted, stats.accepted - 1);
+
+    // The same step again gives the same end; a shorter one lands exactly on its end.
+    s.step(&Kepler, 10.0).unwrap();
+    assert_eq!((s.t(), *s.y()), (t1, y1));
+    s.undo_step();
+    let t_mid = 0.5 * (t0 + t1);
+    s.step(&Kepler, t_mid).unwrap();
+    assert_eq!(s.t(), t_mid, "one step to the earlier end");
+    assert_eq!(s.stats().accepted, stats.accepted);
+    let exact = Kepler::exact(t_mid);
+    assert!(max_abs_diff(s.y(), &exact) < 1e-7, "{:?} vs {exact:?}", s.y());
+}
