@@ -124,6 +124,9 @@ golden! {
     polytropic_alpha1_fig3: "tools/reference/scenarios/levels", 1e-4;
     polytropic_fig3: "tools/reference/scenarios/levels", 1e-4;
     polytropic_fig8: "tools/reference/scenarios/levels", 1e-4;
+    // p1 varies by 25 kPa near an 8 bar supply: 1.66 error bounds, repeated at tighter
+    // tolerances only since the trigger is 2 bounds (1.075e-4 at 1.5).
+    polytropic_p1_near_supply: "tools/reference/scenarios/levels", 1e-4;
 }
 
 /// The other method, `simulation.method = "rodas5p"`, meets MODEL.md §8 on the presets too.

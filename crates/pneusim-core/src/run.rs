@@ -32,8 +32,8 @@ pub struct RunOutput {
 /// bound w = atol·scale + rtol·max|y| exceeds [`RANGE_ACCURACY_PER_RTOL`]·rtol of its range R
 /// (1e-4 of R at the default rtol = 1e-6), the run is repeated once with rtol and atol
 /// multiplied by the smallest ratio 100·rtol·R/(3·w) ([`ERROR_PER_BOUND`] = 3; at most down
-/// to [`TIGHTEST_RTOL`]). The repeat is triggered at the largest error measured (1.5·w) and
-/// aims with a margin (3·w), so that a column whose worst case is just inside the target is
+/// to [`TIGHTEST_RTOL`]). The repeat is triggered at the largest error measured, rounded up
+/// (2·w), and aims with a margin (3·w), so that a column whose worst case is just inside the target is
 /// not run twice. Columns that do not vary (x and v of a piston held at a stop, or by less
 /// than 1e-9 of their scale and magnitude, which is rounding) need nothing.
 ///
@@ -74,14 +74,15 @@ pub const RANGE_ACCURACY_PER_RTOL: f64 = 100.0;
 
 /// The output error of a column, as a multiple of its bound atol·scale + rtol·max|y|, that a
 /// [`Refinement`] allows for when it tightens the tolerances (measured against 1e-10
-/// solutions on columns that hardly vary: up to 1.4; 3 leaves a margin).
+/// solutions on columns that hardly vary: up to 1.66; 3 leaves a margin).
 pub const ERROR_PER_BOUND: f64 = 3.0;
 
 /// The output error per bound at which a [`Refinement`] is triggered: the largest measured
-/// (1.4), rounded up. Between this and [`ERROR_PER_BOUND`] a column is within its target
+/// (1.66: p1 near an 8 bar supply that varies by 25 kPa, on the polytropic level), rounded up.
+/// Between this and [`ERROR_PER_BOUND`] a column is within its target
 /// without a repeat (e.g. T1 of fig4 on the energy level: a bound of 0.6 mK, a range of
 /// 13.8 K, and an error of 1.6e-5 of that range against a 1e-10 solution).
-pub const TRIGGER_ERROR_PER_BOUND: f64 = 1.5;
+pub const TRIGGER_ERROR_PER_BOUND: f64 = 2.0;
 
 /// The velocity error after a release, as a multiple of its bound a·δt
 /// ([`ReleaseTiming`]), that a [`Refinement`] allows for. The bound takes one error bound w

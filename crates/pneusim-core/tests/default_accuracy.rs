@@ -103,7 +103,7 @@ fn a_sharp_friction_turning_over_is_resolved() {
 
 /// Fig. 4's start in mid-stroke on the energy level: T1 varies by only 13.8 K, so its bound
 /// (0.6 mK at the default tolerances) times 3 is a little over 1e-4 of that range, but the
-/// error measured is 1.6e-5 of it. Between 1.5 and 3 bounds a column is not repeated
+/// error measured is 1.6e-5 of it. Between 2 and 3 bounds a column is not repeated
 /// (`TRIGGER_ERROR_PER_BOUND`): this run is done once and is within 1e-4 everywhere.
 #[test]
 fn a_column_just_inside_its_target_is_not_run_twice() {
