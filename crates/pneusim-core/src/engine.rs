@@ -256,6 +256,11 @@ pub(crate) struct StepOutcome {
     pub margin_rate: f64,
 }
 
+/// A release located in a step is located again from a step taken back and taken again to end
+/// this fraction of its length past the located time, unless it lies within this fraction of
+/// the step's start ([`Engine::step`]).
+const RETAKE_MARGIN: f64 = 0.01;
+
 /// How the step after a restart is sized.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(crate) enum NextStep {
@@ -360,15 +365,17 @@ where
         let t0 = self.ode.t();
         let outcome = self.step_once(phase, t_end, watches)?;
         match outcome.event {
-            Some((te, Event::Release)) if te > t0 && te < outcome.t1 => {
+            Some((te, Event::Release)) if te - t0 > RETAKE_MARGIN * (outcome.t1 - t0) => {
                 // The release was located on the dense output, whose error inside a long
                 // step (a stiff chamber in quasi-equilibrium at a stop) can be many times
                 // the error at the step's end, and the margin's zero moves with it. So the
-                // step is taken again, to end at the located time: there the state is as
-                // accurate as at any step's end, and a release still ahead is found near
-                // the start of the next step, where the dense output is accurate too.
+                // step is taken again, to end just past the located time: the dense output is
+                // exact at a step's end and nearly so just before it. A release still ahead
+                // is found near the start of the next step, where it is nearly exact too, and
+                // that step is kept.
                 self.ode.undo_step();
-                self.step_once(phase, te, watches)
+                let t_retake = (te + RETAKE_MARGIN * (te - t0)).min(outcome.t1);
+                self.step_once(phase, t_retake, watches)
             }
             _ => Ok(outcome),
         }
