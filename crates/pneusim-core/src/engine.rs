@@ -264,11 +264,12 @@ const RETAKE_MARGIN: f64 = 0.01;
 /// How the step after a restart is sized.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(crate) enum NextStep {
-    /// Chosen afresh from the derivatives there (Hairer, Nørsett & Wanner I, §II.4), as at
-    /// t = 0. After a discontinuity (a command, an impact, a release, ...) the last step's size
-    /// says nothing about what follows: a port opened after a long quiet phase starts a
-    /// transient of tens of µs, and a kept step of 0.25 s would cover it with one
-    /// polynomial of the dense output.
+    /// Estimated afresh from the derivatives there (Hairer, Nørsett & Wanner I, §II.4), as at
+    /// t = 0, and no larger than the last proposal (`Rosenbrock::restart_estimating`). After
+    /// a discontinuity (a command, an impact, a release, ...) the last step's size alone says
+    /// nothing about what follows: a port opened after a long quiet phase starts a transient
+    /// of tens of µs, and a kept step of 0.25 s would cover it with one polynomial of the
+    /// dense output. The estimate alone is often larger than the proposal, and costs steps.
     Afresh,
     /// The last step's proposal: where only the branch of a flow law or of the spool's rate
     /// limit changes, the solution is smooth across the restart.
@@ -352,7 +353,7 @@ where
     fn restart(&mut self, t: f64, s: &State, step: NextStep) {
         let y = self.layout.vector::<N>(s);
         match step {
-            NextStep::Afresh => self.ode.restart_with_step(t, y, None),
+            NextStep::Afresh => self.ode.restart_estimating(t, y),
             NextStep::Kept => self.ode.restart(t, y),
         }
     }

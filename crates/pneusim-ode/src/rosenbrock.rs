@@ -342,6 +342,8 @@ pub struct Rosenbrock<const N: usize> {
     config_error: Option<&'static str>,
     h_next: Option<f64>,
     h_last: f64,
+    // Upper bound of the next starting-step estimate (∞ but after `restart_estimating`).
+    h_estimate_max: f64,
     // Gustafsson controller memory: last accepted step and max(its error, 1e-2)^{1/4}.
     h_acc: f64,
     err_acc_q: f64,
@@ -401,6 +403,7 @@ impl<const N: usize> Rosenbrock<N> {
             config_error,
             h_next: opts.h_init.map(|h| h.min(opts.h_max)),
             h_last: 0.0,
+            h_estimate_max: f64::INFINITY,
             h_acc: 0.0,
             err_acc_q: match opts.method {
                 Method::Rodas4 => ERR_ACC_MIN_Q,
@@ -535,6 +538,22 @@ impl<const N: usize> Rosenbrock<N> {
     /// Restart at `(t, y)` like [`restart`](Self::restart), with next step
     /// size `h` (`None` = select automatically, as at the start).
     pub fn restart_with_step(&mut self, t: f64, y: [f64; N], h: Option<f64>) {
+        self.restart_state(t, y, h);
+        self.h_estimate_max = f64::INFINITY;
+    }
+
+    /// Restart at `(t, y)` like [`restart`](Self::restart), with the next step size estimated
+    /// afresh from the derivatives there (as at the start), but no larger than the last
+    /// proposal: after a discontinuity the estimate sees the new dynamics, the proposal the
+    /// resolution the solution needed just before.
+    pub fn restart_estimating(&mut self, t: f64, y: [f64; N]) {
+        let bound = self.h_next.unwrap_or(f64::INFINITY);
+        self.restart_state(t, y, None);
+        self.h_estimate_max = bound;
+    }
+
+    /// The common part of the restarts: state, dense history, controller memory, next step.
+    fn restart_state(&mut self, t: f64, y: [f64; N], h: Option<f64>) {
         self.t = t;
         self.t_prev = t;
         self.y = y;
@@ -849,7 +868,7 @@ impl<const N: usize> Rosenbrock<N> {
         let first = self.stats.accepted == 0 || self.h_next.is_none();
         let mut h = match self.h_next {
             Some(h) => h,
-            None => self.initial_step(sys, &f0, t_end),
+            None => self.initial_step(sys, &f0, t_end).min(self.h_estimate_max),
         };
         let h_sys = sys.max_step(t, &self.y, &f0);
         let mut consecutive = 0usize;

@@ -244,3 +244,22 @@ fn undo_step_takes_back_one_step_and_retaking_it_lands_on_an_earlier_end() {
     let exact = Kepler::exact(t_mid);
     assert!(max_abs_diff(s.y(), &exact) < 1e-7, "{:?} vs {exact:?}", s.y());
 }
+
+#[test]
+fn restart_estimating_takes_the_smaller_of_the_estimate_and_the_last_proposal() {
+    let tol = Tolerances::uniform(1e-6, 1e-8);
+    let y0 = [1.0, 0.0, 0.0, 1.0];
+    // The step size estimated from the derivatives alone, as at the start.
+    let mut fresh = Rosenbrock::new(0.0, y0, tol, Options::default());
+    fresh.step(&Kepler, 10.0).unwrap();
+    let estimate = fresh.h_last();
+    for (proposal, want) in [(1e-5, 1e-5), (10.0, estimate)] {
+        let opts = Options { h_init: Some(proposal), ..Options::default() };
+        let mut s = Rosenbrock::new(0.0, y0, tol, opts);
+        s.restart_estimating(0.0, y0);
+        assert_eq!(s.h_next(), None, "estimated at the next step");
+        s.step(&Kepler, 10.0).unwrap();
+        println!("last proposal {proposal:e}: first step {:e} (estimate alone {estimate:e})", s.h_last());
+        assert_eq!(s.h_last(), want);
+    }
+}
