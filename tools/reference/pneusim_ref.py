@@ -715,11 +715,13 @@ def _event(fun, direction: float):
 
 def simulate(sc: Scenario, method: str = "LSODA", rtol: float = 1e-10,
              atol_scale: float | None = None, t_end: float | None = None,
-             max_step: float = np.inf) -> Result:
+             max_step: float = np.inf, atol_abs: float | None = None) -> Result:
     m = Model(sc)
     if atol_scale is None:
         atol_scale = rtol
-    if m.nstate == 4:
+    if atol_abs is not None:
+        atol = atol_abs     # one absolute tolerance for every state, as solve_ivp's own atol
+    elif m.nstate == 4:
         atol = atol_scale * np.array([m.L, 1.0, m.ps, m.ps])
     else:
         atol = atol_scale * np.array([m.L, 1.0, m.ps, m.ps, m.T, m.T])
@@ -951,6 +953,9 @@ def main(argv=None) -> int:
     ap.add_argument("--rtol", type=float, default=None, help="relative tolerance (default 1e-10; 1e-6 with --time)")
     ap.add_argument("--atol-scale", type=float, default=None,
                     help="atol = SCALE*(stroke, 1 m/s, ps, ps); default SCALE = rtol")
+    ap.add_argument("--atol", type=float, default=None,
+                    help="one absolute tolerance for every state in SI units instead of the scaled "
+                         "vector (1e-6 is solve_ivp's own default)")
     ap.add_argument("--max-step", type=float, default=np.inf)
     ap.add_argument("--time", type=int, default=None, metavar="N", help="time N runs, print median s/run")
     ap.add_argument("--summary", action="store_true", help="print the event log and key numbers to stderr")
@@ -968,7 +973,7 @@ def main(argv=None) -> int:
 
     if a.time is not None:
         rtol = a.rtol if a.rtol is not None else 1e-6
-        kw = dict(method=method, rtol=rtol, atol_scale=a.atol_scale, max_step=a.max_step)
+        kw = dict(method=method, rtol=rtol, atol_scale=a.atol_scale, max_step=a.max_step, atol_abs=a.atol)
         ts = []
         for _ in range(max(1, a.time)):
             t0 = time.perf_counter()
@@ -977,12 +982,15 @@ def main(argv=None) -> int:
         med = statistics.median(ts)
         print(f"{med:.6f}")
         print(f"# {sc.name or a.scenario}: median {med*1e3:.2f} ms/run over {len(ts)} runs "
-              f"({method}, rtol={rtol:g}, atol scale={a.atol_scale if a.atol_scale is not None else rtol:g})",
+              f"({method}, rtol={rtol:g}, "
+              + (f"atol={a.atol:g})" if a.atol is not None
+                 else f"atol scale={a.atol_scale if a.atol_scale is not None else rtol:g})"),
               file=sys.stderr)
         return 0
 
     rtol = a.rtol if a.rtol is not None else 1e-10
-    table, res = run(sc, method=method, rtol=rtol, atol_scale=a.atol_scale, max_step=a.max_step)
+    table, res = run(sc, method=method, rtol=rtol, atol_scale=a.atol_scale, max_step=a.max_step,
+                     atol_abs=a.atol)
     if a.out:
         write_csv(a.out, table)
     if a.summary or not a.out:
