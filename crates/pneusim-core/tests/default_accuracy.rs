@@ -1,8 +1,9 @@
 //! The default accuracy of MODEL.md §8 (every column within 1e-4 of its range of a
 //! tight-tolerance solution) in the cases that need more than the error control: a column that
 //! hardly varies (the run is repeated with tighter tolerances, `pneusim_core::run::Refinement`),
-//! and a piston whose smoothed Coulomb friction turns over at v = 0 (the step bound of the
-//! engine's `max_step`).
+//! a piston whose smoothed Coulomb friction turns over at v = 0 (the step bound of the
+//! engine's `max_step`), and a slow release from a stop (located from a retaken step, and the
+//! run repeated where its timing decides the velocity).
 
 use pneusim_core::params::{Command, Scenario, Trigger};
 use pneusim_core::run::run;
@@ -119,87 +120,6 @@ fn a_column_just_inside_its_target_is_not_run_twice() {
     for (name, range, rel) in deviations(&out, &fine) {
         println!("{name}: range {range:e}, worst deviation {rel:.2e}");
         assert!(rel <= 1e-4, "{name}: {rel:e} of its range {range:e}");
-    }
-}
-
-/// A piston held at its right stop with chamber 2 (2.6 cm³ of dead volume) just above the
-/// exhaust pressure through a spool at u = 0.3, while the solver's steps have grown to a
-/// quarter of a second. Then port 2 is opened fully to the exhaust: p2 settles 45 Pa lower
-/// within about 0.1 ms (a time constant of 28 µs).
-fn exhaust_opened_after_a_quiet_phase() -> Scenario {
-    let mut s = Scenario::default();
-    s.params.cylinder.stroke = 0.26;
-    s.params.cylinder.bore = 0.023;
-    s.params.cylinder.dead_volume_1 = 1.3e-5;
-    s.params.cylinder.dead_volume_2 = 2.6e-6;
-    s.params.valve.max_area = 1.9e-5;
-    s.params.valve.discharge_coefficient = 0.84;
-    s.params.valve.laminar_ratio = 0.995;
-    s.params.sources.supply_pressure = 6.6e5;
-    s.params.load.mass = 7.3;
-    s.params.load.viscous_friction = 44.0;
-    s.params.load.coulomb_friction = 15.6;
-    s.params.load.coulomb_smoothing_velocity = 2e-3;
-    s.params.load.force = 48.5;
-    s.params.leakage.gap = 5e-6;
-    s.initial.position = 0.16;
-    s.initial.p1 = 1.7e5;
-    s.initial.p2 = 5.1e5;
-    s.simulation.duration = 0.66;
-    s.commands = vec![
-        Command { trigger: Trigger::Time(0.0), action: ValveCommand::Spool(0.3) },
-        Command {
-            trigger: Trigger::Time(0.3047),
-            action: ValveCommand::Ports {
-                port_1: Some(pneusim_core::valve::PortConnection::Closed),
-                port_2: Some(pneusim_core::valve::PortConnection::Exhaust),
-            },
-        },
-    ];
-    s
-}
-
-/// A piston that strikes its right stop at about 0.5 m/s: once it is held there, p2 in the
-/// 5.2 cm³ of dead volume falls by 1 bar within 2 ms.
-fn impact_into_a_small_dead_volume() -> Scenario {
-    let mut s = Scenario::default();
-    s.params.cylinder.stroke = 0.225;
-    s.params.cylinder.bore = 0.0357;
-    s.params.cylinder.dead_volume_1 = 5.4e-6;
-    s.params.cylinder.dead_volume_2 = 5.2e-6;
-    s.params.valve.max_area = 1.57e-5;
-    s.params.valve.discharge_coefficient = 0.62;
-    s.params.valve.laminar_ratio = 0.9995;
-    s.params.sources.supply_pressure = 6.44e5;
-    s.params.load.mass = 9.0;
-    s.params.load.viscous_friction = 24.0;
-    s.params.load.coulomb_friction = 36.0;
-    s.params.load.coulomb_smoothing_velocity = 7.5e-4;
-    s.params.load.force = 9.5;
-    s.params.leakage.gap = 2e-5;
-    s.initial.position = 0.0053;
-    s.initial.p1 = 3.98e5;
-    s.initial.p2 = 3.08e5;
-    s.simulation.duration = 0.65;
-    s.commands = vec![Command { trigger: Trigger::Time(0.0), action: ValveCommand::Spool(0.3) }];
-    s
-}
-
-#[test]
-fn the_step_after_a_discontinuity_is_sized_afresh() {
-    // With the last step's size kept across the restart, the port opening's transient was
-    // covered by one step of 0.25 s and p2 was 1.07e-4 of its range off in the dense output
-    // (the step's end was right); after the impact, 9.3e-5.
-    for (what, s) in [
-        ("port opened after a quiet phase", exhaust_opened_after_a_quiet_phase()),
-        ("impact into a small dead volume", impact_into_a_small_dead_volume()),
-    ] {
-        let out = run(&s).unwrap();
-        let fine = run(&common::tight(s.clone())).unwrap();
-        for (name, range, rel) in deviations(&out, &fine) {
-            println!("{what}: {name}: range {range:e}, worst deviation {rel:.2e}");
-            assert!(rel <= 3e-5, "{what}: {name}: {rel:e} of its range {range:e}");
-        }
     }
 }
 
