@@ -92,6 +92,9 @@ golden! {
     closed_ports_midrun_noleak: "tools/reference/scenarios", 1e-4;
     external_load_bigger_cylinder: "tools/reference/scenarios", 1e-4;
     gauge_reversal_long_stroke: "tools/reference/scenarios", 1e-4;
+    // p2 within 775 Pa of the exhaust: repeated at tolerances aimed at 10 error bounds
+    // (2.6e-4 of its range when aimed at 3).
+    held_right_p2_near_exhaust: "tools/reference/scenarios", 1e-4;
     // p2 moves by only 194 Pa around 1 bar here: 1e-4 of that range is 0.02 Pa, below the
     // per-step pressure tolerance; it takes the default method's order-4 dense output inside
     // long stiff steps (RODAS4's order-3 one is 1 Pa off, 6e-3 of the range).

@@ -31,9 +31,9 @@ pub struct RunOutput {
 /// ends of the solver's steps: where [`TRIGGER_ERROR_PER_BOUND`] times its
 /// bound w = atol·scale + rtol·max|y| exceeds [`RANGE_ACCURACY_PER_RTOL`]·rtol of its range R
 /// (1e-4 of R at the default rtol = 1e-6), the run is repeated once with rtol and atol
-/// multiplied by the smallest ratio 100·rtol·R/(3·w) ([`ERROR_PER_BOUND`] = 3; at most down
+/// multiplied by the smallest ratio 100·rtol·R/(10·w) ([`ERROR_PER_BOUND`] = 10; at most down
 /// to [`TIGHTEST_RTOL`]). The repeat is triggered at the largest error measured, rounded up
-/// (2·w), and aims with a margin (3·w), so that a column whose worst case is just inside the target is
+/// (2·w), and aims with a margin (10·w), so that a column whose worst case is just inside the target is
 /// not run twice. Columns that do not vary (x and v of a piston held at a stop, or by less
 /// than 1e-9 of their scale and magnitude, which is rounding) need nothing.
 ///
@@ -73,9 +73,12 @@ pub enum RefinementCause {
 pub const RANGE_ACCURACY_PER_RTOL: f64 = 100.0;
 
 /// The output error of a column, as a multiple of its bound atol·scale + rtol·max|y|, that a
-/// [`Refinement`] allows for when it tightens the tolerances (measured against 1e-10
-/// solutions on columns that hardly vary: up to 1.66; 3 leaves a margin).
-pub const ERROR_PER_BOUND: f64 = 3.0;
+/// [`Refinement`] allows for when it tightens the tolerances. Measured against 1e-10
+/// solutions on the repeated runs of 91 random scenarios: up to 7.9, where a held piston's p2
+/// sits in quasi-equilibrium near the exhaust pressure and its dense output inside the long
+/// steps is less accurate than the step ends (`held_right_p2_near_exhaust`; 2.6e-4 of the
+/// range when this was 3); all others up to 2.8.
+pub const ERROR_PER_BOUND: f64 = 10.0;
 
 /// The output error per bound at which a [`Refinement`] is triggered: the largest measured
 /// (1.66: p1 near an 8 bar supply that varies by 25 kPa, on the polytropic level), rounded up.
