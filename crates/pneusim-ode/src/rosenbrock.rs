@@ -547,7 +547,9 @@ impl<const N: usize> Rosenbrock<N> {
     /// proposal: after a discontinuity the estimate sees the new dynamics, the proposal the
     /// resolution the solution needed just before.
     pub fn restart_estimating(&mut self, t: f64, y: [f64; N]) {
-        let bound = self.h_next.unwrap_or(f64::INFINITY);
+        // Two restarts before a step (an event, then a command it fires) keep the first one's
+        // bound.
+        let bound = self.h_next.unwrap_or(self.h_estimate_max);
         self.restart_state(t, y, None);
         self.h_estimate_max = bound;
     }

@@ -262,4 +262,11 @@ fn restart_estimating_takes_the_smaller_of_the_estimate_and_the_last_proposal() 
         println!("last proposal {proposal:e}: first step {:e} (estimate alone {estimate:e})", s.h_last());
         assert_eq!(s.h_last(), want);
     }
+    // Two restarts before a step keep the first one's bound.
+    let opts = Options { h_init: Some(1e-5), ..Options::default() };
+    let mut s = Rosenbrock::new(0.0, y0, tol, opts);
+    s.restart_estimating(0.0, y0);
+    s.restart_estimating(0.0, y0);
+    s.step(&Kepler, 10.0).unwrap();
+    assert_eq!(s.h_last(), 1e-5);
 }
