@@ -137,8 +137,8 @@ impl Actuator {
         direction: f64,
     ) -> [f64; 4] {
         let (x, v, p1, p2) = (y[0], y[1], y[2], y[3]);
-        // 1/V depends on x alone, so it is ready by the time the flows are: the flows' long
-        // chain (division, ln, exp, √) then ends in a multiplication, not a division.
+        // 1/V depends on x alone, so it is ready by the time the flows are: the flows' chain
+        // (ratio, ψ's polynomial and √) then ends in a multiplication, not a division.
         let (v1, v2) = self.volumes(x);
         let (inv_v1, inv_v2) = (1.0 / v1, 1.0 / v2);
         let (m1, m2) = flows.net;
