@@ -458,9 +458,15 @@ where
             }
         };
         if phase.mode == Mode::Free {
-            // Impact: x falls to 0, or rises to L.
-            consider(-y0[0], -y1[0], Event::LeftStop, &|y| -y[0], false);
-            consider(y0[0] - stroke, y1[0] - stroke, Event::RightStop, &|y| y[0] - stroke, false);
+            // Impact: x falls to 0, or rises to L. A step that starts on a stop moving away
+            // from it (a rebound) is left to the return test below: the dense output within
+            // a few ulps of the start is rounding, whose sign is no excursion.
+            if !(y0[0] == 0.0 && y0[1] > 0.0) {
+                consider(-y0[0], -y1[0], Event::LeftStop, &|y| -y[0], false);
+            }
+            if !(y0[0] == stroke && y0[1] < 0.0) {
+                consider(y0[0] - stroke, y1[0] - stroke, Event::RightStop, &|y| y[0] - stroke, false);
+            }
             if phase.actuator.sticks() {
                 // Stribeck: v falls to 0 from the sliding direction d, g = −d·v.
                 let d = phase.direction;

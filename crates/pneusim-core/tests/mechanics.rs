@@ -82,6 +82,34 @@ fn bouncing_ends_after_finitely_many_impacts_and_rests_at_the_stop() {
 }
 
 #[test]
+fn a_piston_bouncing_under_the_gas_force_never_passes_the_stop() {
+    // No friction, e = 0.9, the valve fully open from mid-stroke: the piston bounces on the
+    // stop it is driven to until the rebounds fall below v_min, the last ones flying out and
+    // back within one solver step, which starts on the stop moving away from it. (The dense
+    // output there is x = L to within rounding, which once read as a return impact at the
+    // step's start and turned the rebound into the stop: the piston went through it, and the
+    // chamber's volume to 0.)
+    for (u, end) in [(1.0, Scenario::default().params.cylinder.stroke), (-1.0, 0.0)] {
+        let mut s = Scenario::default();
+        s.params.cylinder.restitution = 0.9;
+        s.params.load.mass = 0.5;
+        s.params.load.coulomb_friction = 0.0;
+        s.params.load.viscous_friction = 0.0;
+        s.initial = Initial { position: 0.15, p1: 3.0 * BAR, p2: 3.0 * BAR, ..s.initial };
+        s.commands = vec![Command { trigger: Trigger::Time(0.0), action: ValveCommand::Spool(u) }];
+        let stroke = s.params.cylinder.stroke;
+        let out = run(&s).unwrap_or_else(|e| panic!("u = {u}: {e}"));
+        let x = out.trace.column("x").unwrap();
+        let (lo, hi) = x.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
+        println!("u = {u}: {} impacts, x in [{lo:e}, {hi}] m", out.statistics.mode_changes);
+        assert!(lo >= 0.0 && hi <= stroke, "u = {u}: x went past a stop: [{lo:e}, {hi}] m");
+        assert!(out.statistics.mode_changes > 20, "u = {u}: {} impacts", out.statistics.mode_changes);
+        let v = out.trace.column("v").unwrap();
+        assert_eq!((*x.last().unwrap(), *v.last().unwrap()), (end, 0.0), "u = {u}: at rest at the stop");
+    }
+}
+
+#[test]
 fn spring_load_settles_where_the_cylinder_force_balances_it() {
     // Port 1 on supply, port 2 on exhaust: at rest p1 = ps, p2 = pa, and
     // (ps − pa)·A = k·(x_eq − x0).

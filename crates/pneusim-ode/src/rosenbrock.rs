@@ -1092,12 +1092,15 @@ impl<const N: usize> DenseStep<N> {
     #[inline]
     pub fn eval_component(&self, i: usize, theta: f64) -> f64 {
         let th1 = 1.0 - theta;
-        th1 * self.y_prev[i]
-            + theta * (self.y[i] + th1 * (self.q1[i] + theta * (self.q2[i] + theta * self.q3[i])))
+        let (y0, y1) = (self.y_prev[i], self.y[i]);
+        y0 + theta * ((y1 - y0) + th1 * (self.q1[i] + theta * (self.q2[i] + theta * self.q3[i])))
     }
 }
 
-/// `(1−θ)·y₀ + θ·[y₁ + (1−θ)·(q₁ + θ·(q₂ + θ·q₃))]`.
+/// `(1−θ)·y₀ + θ·[y₁ + (1−θ)·(q₁ + θ·(q₂ + θ·q₃))]`, evaluated as
+/// `y₀ + θ·[(y₁ − y₀) + (1−θ)·(q₁ + θ·(q₂ + θ·q₃))]`: near θ = 0 the rounding of `(1−θ)·y₀`
+/// would move a value of y₀'s size by an ulp either way, and an event function that is 0 at
+/// the step's start (a piston leaving a stop) would read that as a crossing.
 #[inline]
 fn continuous_extension<const N: usize>(
     y0: &[f64; N],
@@ -1110,7 +1113,7 @@ fn continuous_extension<const N: usize>(
     let th1 = 1.0 - theta;
     let mut out = [0.0; N];
     for i in 0..N {
-        out[i] = th1 * y0[i] + theta * (y1[i] + th1 * (q1[i] + theta * (q2[i] + theta * q3[i])));
+        out[i] = y0[i] + theta * ((y1[i] - y0[i]) + th1 * (q1[i] + theta * (q2[i] + theta * q3[i])));
     }
     out
 }

@@ -116,3 +116,47 @@ fn locate_root_gives_far_side_point() {
     assert!(g(t) <= 0.0 && g(t - 1e-12) > 0.0 || (t - 1e-12) < a);
     assert!((t + 0.3f64.ln()).abs() < 1e-9);
 }
+
+/// x' = v, v' = a: a body leaving x0 at speed v0 against a constant acceleration.
+struct Thrown {
+    a: f64,
+}
+impl OdeSystem<2> for Thrown {
+    fn rhs(&self, _t: f64, y: &[f64; 2]) -> [f64; 2] {
+        [y[1], self.a]
+    }
+}
+
+#[test]
+fn dense_output_near_a_steps_start_moves_the_way_the_solution_does() {
+    // A body leaves x0 (a piston at its right stop) inward at v0 and is pushed back at a.
+    // Within a few ulps of the step's start the interpolant of x must not move the wrong
+    // way: x(t) > x0 there would read as a return to the stop. The step starts at an
+    // uneven time, so that θ = (t − t0)/h is not an exact power of 2.
+    let mut checked = 0;
+    for x0 in [0.026072956340461053, 0.15, 0.3, 0.7, 1.3] {
+        for v0 in [0.001, 0.02, 0.3] {
+            for a in [30.0, 3000.0] {
+                let mut s = Rosenbrock::new(
+                    0.05973097005135949,
+                    [x0, -v0],
+                    Tolerances::uniform(1e-6, 1e-9),
+                    Options::default(),
+                );
+                s.step(&Thrown { a }, 1.0).unwrap();
+                let (t0, h) = (s.t_prev(), s.t() - s.t_prev());
+                let apex = v0 / a;
+                for k in 1..=60 {
+                    let t = t0 + h * 0.5f64.powi(k);
+                    if t - t0 < apex {
+                        let x = s.interpolate(t)[0];
+                        assert!(x <= x0, "x0 = {x0}, v0 = {v0}, a = {a}: x({t:e}) − x0 = {:e} m", x - x0);
+                        checked += 1;
+                    }
+                }
+            }
+        }
+    }
+    println!("{checked} points before the apex, none the wrong way");
+    assert!(checked > 1000);
+}
