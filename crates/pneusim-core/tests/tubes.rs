@@ -171,3 +171,32 @@ fn tubes_add_output_columns_and_are_refused_on_the_energy_level() {
     s.params.thermodynamics.model = ThermodynamicModel::Polytropic;
     assert!(run(&s).is_ok());
 }
+
+#[test]
+fn a_wide_tube_at_rest_does_not_stall_the_solver() {
+    // A closed valve, the piston held at the left stop, leakage between the chambers; wide
+    // short tubes (8.3 mm × 0.21 m), whose laminar and turbulent resistances cross at a
+    // pressure drop of about 0.4 Pa, less than the tolerance band. Each tube and its
+    // chamber sit at that kink of the C¹ tube law, where the error of a step does not fall
+    // with its size until the size nears the tube's time constant (~0.4 µs); the run once
+    // failed after 50 rejected attempts at h ≈ 5e-5 s.
+    let mut s = with_tube(Scenario::default(), 0.21447222895921542);
+    s.params.tube.inner_diameter = 0.00830311318213644;
+    s.params.sources.supply_pressure = 997328.6033734108;
+    s.initial = Initial { p1: 447602.7861126039, p2: 470486.4270745592, ..s.initial };
+    s.simulation.duration = 1.2261302367819618;
+    let out = run(&s).unwrap_or_else(|e| panic!("{e}"));
+    let p1 = out.trace.column("p1").unwrap();
+    let p2 = out.trace.column("p2").unwrap();
+    println!(
+        "{:?}; p1 {} → {} Pa, p2 {} → {} Pa",
+        out.statistics,
+        p1[0],
+        p1[p1.len() - 1],
+        p2[0],
+        p2[p2.len() - 1]
+    );
+    // The leakage carries air from chamber 2 into chamber 1, so their pressures close in.
+    assert!(p1[p1.len() - 1] > p1[0] && p2[p2.len() - 1] < p2[0]);
+    assert!(p1[p1.len() - 1] < p2[p2.len() - 1]);
+}

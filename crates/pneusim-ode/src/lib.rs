@@ -48,6 +48,11 @@
 //!   points of [`Rosenbrock::interpolate`] inside the step. [`locate_root`] returns
 //!   the point just *after* the crossing, so a restart there does not
 //!   re-trigger the same event.
+//! * **Rejected attempts.** After a failed error test the next size comes from the error,
+//!   as in `rodas.f`; but when the error fell by less than the step since the previous
+//!   failure (an error that does not shrink as h^q, e.g. a stiff component at a kink of a C¹
+//!   law), the step is cut by [`Options::fac_min`] at once, much as CVODE limits the ratio
+//!   to η_max_ef = 0.2 after repeated error test failures.
 //! * **Cost per step.** One Jacobian, one factorisation of an `N × N` matrix and 7
 //!   (Rodas5P) or 5 (RODAS4) right-hand-side calls per attempt, plus one at the start
 //!   of each step (and `N` calls for the default finite-difference Jacobian);

@@ -875,6 +875,8 @@ impl<const N: usize> Rosenbrock<N> {
         let h_sys = sys.max_step(t, &self.y, &f0);
         let mut consecutive = 0usize;
         let mut last_nonfinite = false;
+        // The size and error of the last attempt that failed the error test.
+        let mut failed: Option<(f64, f64)> = None;
         loop {
             if self.stats.accepted + self.stats.rejected >= self.opts.max_steps {
                 return Err(OdeError::TooManySteps { t, max: self.opts.max_steps });
@@ -892,6 +894,7 @@ impl<const N: usize> Rosenbrock<N> {
                     OdeError::StepSizeTooSmall { t, h }
                 });
             }
+            let h_tried = h;
             match self.attempt(sys, h, &jac, &f0, ft.as_ref()) {
                 Ok(trial) if trial.err <= 1.0 => {
                     let err = trial.err;
@@ -908,6 +911,16 @@ impl<const N: usize> Rosenbrock<N> {
                 Ok(trial) => {
                     last_nonfinite = false;
                     h = if first { 0.1 * h } else { h / self.controller_fac(trial.err) };
+                    if let Some((h_failed, err_failed)) = failed
+                        && trial.err / err_failed > h_tried / h_failed
+                    {
+                        // The error fell by less than the step since the last failure: it
+                        // does not shrink as h^q (a stiff component at a kink of a C¹ law
+                        // stays in the tolerance band until h nears its time constant), and
+                        // the controller's cuts would be small. So h takes the largest cut.
+                        h = h.min(self.opts.fac_min * h_tried);
+                    }
+                    failed = Some((h_tried, trial.err));
                 }
                 Err(Failure::NonFinite) => {
                     last_nonfinite = true;
