@@ -36,6 +36,12 @@ pub enum Failure {
 pub enum InputProblem {
     Unreadable(std::io::Error),
     Invalid(ScenarioError),
+    /// Its outputs would overwrite those of an earlier file with the same stem.
+    SameStem {
+        earlier: PathBuf,
+    },
+    /// The output directory (`--out`) exists and is not a directory.
+    NotADirectory,
 }
 
 impl Failure {
@@ -61,6 +67,15 @@ impl fmt::Display for Failure {
                     match p {
                         InputProblem::Unreadable(e) => {
                             writeln!(f, "error: {file}: cannot read the file: {e}")?
+                        }
+                        InputProblem::SameStem { earlier } => writeln!(
+                            f,
+                            "error: {file}: its outputs would overwrite those of {} (the same file stem); \
+                             rename one of them or run them with different --out directories",
+                            earlier.display()
+                        )?,
+                        InputProblem::NotADirectory => {
+                            writeln!(f, "error: --out {file}: exists and is not a directory")?
                         }
                         InputProblem::Invalid(e) => {
                             for d in e.diagnostics() {
@@ -103,6 +118,22 @@ pub fn read_files(files: &[PathBuf]) -> Result<Vec<Input>, Failure> {
         }
     }
     if problems.is_empty() { Ok(inputs) } else { Err(Failure::BadInput(problems)) }
+}
+
+/// Checks, before anything runs, that the outputs of `inputs` can go to `out`: that `out` is a
+/// directory if it exists, and that no two inputs share a file stem (the later one's
+/// `<stem>.csv` would overwrite the earlier one's).
+pub fn check_outputs(inputs: &[Input], out: &Path) -> Result<(), Failure> {
+    let mut problems = Vec::new();
+    if out.exists() && !out.is_dir() {
+        problems.push((out.to_path_buf(), InputProblem::NotADirectory));
+    }
+    for (i, inp) in inputs.iter().enumerate() {
+        if let Some(earlier) = inputs[..i].iter().find(|e| e.stem == inp.stem) {
+            problems.push((inp.path.clone(), InputProblem::SameStem { earlier: earlier.path.clone() }));
+        }
+    }
+    if problems.is_empty() { Ok(()) } else { Err(Failure::BadInput(problems)) }
 }
 
 /// The six presets of the paper, built into the binary.

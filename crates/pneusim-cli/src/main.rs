@@ -118,6 +118,7 @@ fn main() -> ExitCode {
 
 fn cmd_run(files: &[PathBuf], out: &Path, plot: Option<Format>) -> Result<(), Failure> {
     let inputs = input::read_files(files)?;
+    input::check_outputs(&inputs, out)?;
     let results = input::run_all(&inputs)?;
     let mut written = Vec::new();
     for (inp, res) in inputs.iter().zip(&results) {
@@ -159,6 +160,7 @@ fn figure_title(inp: &Input) -> String {
 
 fn cmd_paper(out: &Path, format: Format, compare: bool) -> Result<(), Failure> {
     let inputs = input::presets()?;
+    input::check_outputs(&inputs, out)?;
     let results = input::run_all(&inputs)?;
     let comparisons = if compare { Some(level_comparisons(&inputs)?) } else { None };
     let mut entries = Vec::new();

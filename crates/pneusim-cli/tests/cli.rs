@@ -124,6 +124,33 @@ fn missing_file_is_bad_input() {
 }
 
 #[test]
+fn outputs_that_would_collide_are_bad_input() {
+    // Two files with the same stem in different folders: the second would overwrite the
+    // first's CSV and figure.
+    let dir = tempfile::tempdir().unwrap();
+    for sub in ["a", "b"] {
+        std::fs::create_dir(dir.path().join(sub)).unwrap();
+    }
+    let a = write(&dir.path().join("a"), "same.toml", GOOD);
+    let b = write(&dir.path().join("b"), "same.toml", GOOD);
+    let out = dir.path().join("out");
+    let o = pneusim(&["run", &a, &b, "--out", out.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let e = stderr(&o);
+    assert!(e.contains(&b) && e.contains(&a) && e.contains("same file stem"), "{e}");
+    assert!(!out.exists(), "nothing may be written");
+
+    // An output path that is a file.
+    let file = write(dir.path(), "taken", "");
+    for args in [vec!["run", a.as_str(), "--out", file.as_str()], vec!["paper", "--out", file.as_str()]] {
+        let o = pneusim(&args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
+        assert!(stderr(&o).contains("is not a directory"), "{}", stderr(&o));
+        assert!(!stderr(&o).contains("samples"), "validated before any run: {}", stderr(&o));
+    }
+}
+
+#[test]
 fn check_prints_resolved_parameters_with_units() {
     let dir = tempfile::tempdir().unwrap();
     let f = write(dir.path(), "good.toml", GOOD);
