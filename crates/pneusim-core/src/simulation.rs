@@ -29,7 +29,7 @@ use pneusim_ode::Options;
 pub use crate::engine::{EVENT_TIME_TOLERANCE, PositionWatch};
 use crate::engine::{Engine, Event, NextStep, Phase, check_state, new_engine};
 use crate::error::Error;
-use crate::model::{Actuator, Mode, State};
+use crate::model::{Actuator, Layout, Mode, State};
 pub use crate::output::{OutputGrid, Segment};
 use crate::params::{ActuatorParams, Initial, Method, SimulationSettings};
 use crate::regime::Regimes;
@@ -239,8 +239,13 @@ impl Simulation {
 
     /// Replaces the state at the current time; the end-stop mode is decided afresh with the
     /// rules for t = 0. On levels without chamber temperatures, `t1` and `t2` are ignored.
+    /// Fails, leaving the simulation as it was, on a non-finite value, a non-positive pressure
+    /// or temperature, or a position outside [0, L].
     pub fn set_state(&mut self, state: State) -> Result<(), Error> {
-        check_state(&state, self.time())?;
+        let problems = state_problems(&state, self.actuator.layout(), self.actuator.params.cylinder.stroke);
+        if !problems.is_empty() {
+            return Err(Error::InvalidParameters(problems));
+        }
         let t = self.time();
         let (state, mode) = self.actuator.initial_state(&state, t);
         self.mode = mode;
@@ -315,7 +320,8 @@ impl Simulation {
     /// integration passes.
     ///
     /// A watch fires when its condition becomes true; one that already holds at the current
-    /// time does not fire (the caller checks those itself).
+    /// time does not fire (the caller checks those itself). `t_end` must be finite and not
+    /// before the current time.
     pub fn integrate<F: FnMut(&Segment)>(
         &mut self,
         t_end: f64,
@@ -324,7 +330,14 @@ impl Simulation {
         mut sample: F,
     ) -> Result<Stop, Error> {
         let t_now = self.time();
-        if t_end.is_nan() || t_end < t_now {
+        if !t_end.is_finite() {
+            return Err(Error::InvalidParameters(vec![crate::error::InvalidParameter {
+                key: "t".into(),
+                value: t_end.to_string(),
+                allowed: format!("a finite time ≥ the current time {t_now} s"),
+            }]));
+        }
+        if t_end < t_now {
             return Err(Error::TimeNotIncreasing { now: t_now, target: t_end });
         }
         let stroke = self.actuator.params.cylinder.stroke;
@@ -440,6 +453,46 @@ impl Simulation {
         }
         Ok(Stop::Reached)
     }
+}
+
+/// What is wrong with a state given to [`Simulation::set_state`], one entry per field: x outside
+/// [0, L], a non-finite value, a non-positive pressure or temperature. Only the fields of
+/// `layout` are looked at; the others are ignored by the simulation.
+fn state_problems(s: &State, layout: Layout, stroke: f64) -> Vec<crate::error::InvalidParameter> {
+    let invalid = |key: &str, value: f64, unit: &str, allowed: String| crate::error::InvalidParameter {
+        key: key.into(),
+        value: format!("{value} {unit}").trim_end().to_string(),
+        allowed,
+    };
+    let mut problems = Vec::new();
+    if !(0.0..=stroke).contains(&s.x) {
+        problems.push(invalid("x", s.x, "m", format!("a position in [0, L] = [0, {stroke}] m")));
+    }
+    let mut finite = vec![("v", s.v, "m/s")];
+    let mut positive = vec![("p1", s.p1, "Pa"), ("p2", s.p2, "Pa")];
+    if layout.temperatures {
+        positive.extend([("t1", s.t1, "K"), ("t2", s.t2, "K")]);
+    }
+    if layout.spool {
+        finite.extend([("spool", s.spool, ""), ("spool_rate", s.spool_rate, "1/s")]);
+    }
+    if layout.tubes {
+        positive.extend([("tube_p1", s.tube_p1, "Pa"), ("tube_p2", s.tube_p2, "Pa")]);
+    }
+    if layout.bristle {
+        finite.push(("bristle", s.bristle, "m"));
+    }
+    for (key, value, unit) in finite {
+        if !value.is_finite() {
+            problems.push(invalid(key, value, unit, "a finite number".into()));
+        }
+    }
+    for (key, value, unit) in positive {
+        if !(value > 0.0 && value.is_finite()) {
+            problems.push(invalid(key, value, unit, format!("a finite number > 0 {unit}")));
+        }
+    }
+    problems
 }
 
 /// The state with x and v set to the stop's values when `mode` rests at a stop (v = 0 when
