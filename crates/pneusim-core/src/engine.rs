@@ -542,6 +542,16 @@ where
                 }
             }
         }
+        if phase.mode == Mode::Free {
+            // A step that starts on or past a stop moving into it hits it at once: a restart
+            // at an event located just past the stop's position (a position trigger at x = 0
+            // or L fires there, and wins the tie with the impact). Nothing is earlier.
+            if y0[0] <= 0.0 && y0[1] < 0.0 {
+                first = Some((t0, Event::LeftStop));
+            } else if y0[0] >= stroke && y0[1] > 0.0 {
+                first = Some((t0, Event::RightStop));
+            }
+        }
         Ok(StepOutcome { t1, event: first, margin_rate })
     }
 }

@@ -251,6 +251,31 @@ fn position_trigger_fires_at_the_crossing() {
 }
 
 #[test]
+fn position_trigger_at_a_stop_fires_at_the_impact_and_keeps_the_stop() {
+    // A trigger at x = L (or 0) crosses with the impact itself: it fires there, and the
+    // impact still holds the piston at the stop (it once restarted just past L, free, and
+    // went through the stop until V2 → 0).
+    let stroke = Scenario::default().params.cylinder.stroke;
+    for (u, trigger) in [(1.0, Trigger::PositionAbove(stroke)), (-1.0, Trigger::PositionBelow(0.0))] {
+        let mut s = Scenario::default();
+        s.initial = Initial { position: 0.15, ..s.initial };
+        s.simulation.duration = 0.4;
+        s.commands = vec![
+            Command { trigger: Trigger::Time(0.0), action: ValveCommand::Spool(u) },
+            Command { trigger, action: ValveCommand::Spool(-u) },
+        ];
+        let out = run(&s).unwrap_or_else(|e| panic!("u = {u}: {e}"));
+        let tf = out.fired_at[1].expect("the position command fired");
+        let x = out.trace.column("x").unwrap();
+        let (lo, hi) = x.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
+        println!("u = {u}: fired at {tf} s; x in [{lo}, {hi}] m, ends at {} m", x[x.len() - 1]);
+        assert!(lo >= 0.0 && hi <= stroke, "u = {u}: x left [0, L]");
+        // Driven back, the piston ends at the other stop.
+        assert_eq!(x[x.len() - 1], if u > 0.0 { 0.0 } else { stroke }, "u = {u}");
+    }
+}
+
+#[test]
 fn command_at_t0_with_condition_already_true_fires_at_t0() {
     let mut s = Scenario::default();
     s.initial.position = 0.1;
