@@ -542,6 +542,37 @@ where
                 }
             }
         }
+        if phase.mode == Mode::Free && y0[1] * y1[1] < 0.0 {
+            // The piston turns within the step. A stop or a position trigger that x reaches
+            // and leaves again before the step ends (a piston that just touches the stop and
+            // is pushed back) has g < 0 at both ends: found from the apex, where v = 0.
+            let dir = y0[1].signum();
+            let vel = |t| dir * self.ode.interpolate(t)[1];
+            let t_apex = locate_root(vel, t0, dir * y0[1], t1, dir * y1[1], EVENT_TIME_TOLERANCE);
+            let y_apex = self.ode.interpolate(t_apex);
+            let stop = if dir > 0.0 { (Event::RightStop, stroke, 1.0) } else { (Event::LeftStop, 0.0, -1.0) };
+            let (ev, end, sign) = stop;
+            let mut reached = |ev: Event, g: &dyn Fn(&[f64; N]) -> f64, ties_win: bool| {
+                let (g0, ga) = (g(&y0), g(&y_apex));
+                if g0 < 0.0 && g(&y1) < 0.0 && ga >= 0.0 {
+                    let te = locate_root(
+                        |t| g(&self.ode.interpolate(t)),
+                        t0,
+                        g0,
+                        t_apex,
+                        ga,
+                        EVENT_TIME_TOLERANCE,
+                    );
+                    if first.is_none_or(|(tf, _)| te < tf || (ties_win && te == tf)) {
+                        first = Some((te, ev));
+                    }
+                }
+            };
+            reached(ev, &|y| sign * (y[0] - end), false);
+            for (i, w) in watches.iter().enumerate() {
+                reached(Event::Watch(i), &|y| w.g(y[0]), true);
+            }
+        }
         if phase.mode == Mode::Free {
             // A step that starts on or past a stop moving into it hits it at once: a restart
             // at an event located just past the stop's position (a position trigger at x = 0

@@ -45,6 +45,52 @@ fn restitution_e_gives_a_rebound_velocity_ratio_e() {
 }
 
 #[test]
+fn a_piston_that_just_reaches_a_stop_within_one_step_hits_it() {
+    // Pushed back by a constant 100 N (50 m/s²), the piston leaves x0 = L − 10 mm fast enough
+    // to pass L by 0.1 mm: it reaches the stop at 0.1 m/s and rebounds at e·0.1 m/s. The free
+    // parabola is integrated exactly, in steps much longer than the 4 ms it would spend past
+    // L, so both ends of the step that contains the impact lie inside the stroke.
+    let (stroke, a, d, past, e): (f64, f64, f64, f64, f64) = (0.3, 50.0, 0.01, 1e-4, 0.5);
+    for right in [true, false] {
+        let v0 = (2.0 * a * (d + past)).sqrt();
+        let (x0, v0s, push) = if right { (stroke - d, v0, 100.0) } else { (d, -v0, -100.0) };
+        let mut s = frictionless(x0, v0s);
+        s.params.cylinder.restitution = e;
+        s.params.load.force = push;
+        let mut sim = sim(&s);
+        sim.advance_to(0.05).unwrap();
+        let v_impact = (v0 * v0 - 2.0 * a * d).sqrt();
+        let t_impact = (v0 - v_impact) / a;
+        let tau = 0.05 - t_impact;
+        let back = e * v_impact * tau + 0.5 * a * tau * tau;
+        let expected = if right { stroke - back } else { back };
+        let st = sim.state();
+        println!("right = {right}: x(0.05 s) = {} m, expected {expected} m; {:?}", st.x, sim.statistics());
+        assert_eq!(sim.statistics().mode_changes, 1, "right = {right}: one impact");
+        assert!((st.x - expected).abs() < 1e-6, "right = {right}: x = {} m, expected {expected} m", st.x);
+    }
+}
+
+#[test]
+fn a_position_trigger_that_x_just_reaches_within_one_step_fires() {
+    // A parabola in mid-stroke: pushed back at 5000 m/s² (10 kN on 2 kg, so that the gas of
+    // the large chambers changes the apex by 5e-8 m only), the piston leaves x0 = 0.1 m
+    // fast enough for an apex 0.1 mm past a trigger at 0.2 m, and is above it for 0.4 ms.
+    let (a, d, past): (f64, f64, f64) = (5000.0, 0.1, 1e-4);
+    let v0 = (2.0 * a * (d + past)).sqrt();
+    let mut s = frictionless(0.1, v0);
+    s.params.load.force = 1e4;
+    let mut sim = sim(&s);
+    let mut none = OutputGrid::NONE;
+    let watch = PositionWatch { threshold: 0.2, above: true };
+    let stop = sim.integrate(0.02, &[watch], &mut none, |_| {}).unwrap();
+    let t_cross = (v0 - (v0 * v0 - 2.0 * a * d).sqrt()) / a;
+    println!("{stop:?} at t = {} s, expected {t_cross} s; {:?}", sim.time(), sim.statistics());
+    assert_eq!(stop, Stop::Watch { index: 0 });
+    assert!((sim.time() - t_cross).abs() < 1e-7, "fired at {} s, expected {t_cross} s", sim.time());
+}
+
+#[test]
 fn zero_restitution_keeps_the_inelastic_stop() {
     // A little Coulomb friction holds it against the tiny gas force of the compressed chamber 1.
     let mut s = frictionless(0.02, -0.5);
