@@ -543,9 +543,10 @@ where
             }
         }
         if phase.mode == Mode::Free && y0[1] * y1[1] < 0.0 {
-            // The piston turns within the step. A stop or a position trigger that x reaches
-            // and leaves again before the step ends (a piston that just touches the stop and
-            // is pushed back) has g < 0 at both ends: found from the apex, where v = 0.
+            // The piston turns within the step. A stop, a cushion boundary or a position
+            // trigger that x reaches and leaves again before the step ends (a piston that just
+            // touches the stop and is pushed back) has g < 0 at both ends: found from the
+            // apex, where v = 0.
             let dir = y0[1].signum();
             let vel = |t| dir * self.ode.interpolate(t)[1];
             let t_apex = locate_root(vel, t0, dir * y0[1], t1, dir * y1[1], EVENT_TIME_TOLERANCE);
@@ -569,6 +570,13 @@ where
                 }
             };
             reached(ev, &|y| sign * (y[0] - end), false);
+            let cushion = &phase.actuator.cushion;
+            if cushion.enabled() {
+                let active = [!phase.cushion.0, phase.cushion.0, !phase.cushion.1, phase.cushion.1];
+                for k in (0..4).filter(|&k| active[k]) {
+                    reached(Event::Cushion(k), &|y| cushion.roots(y[0])[k], false);
+                }
+            }
             for (i, w) in watches.iter().enumerate() {
                 reached(Event::Watch(i), &|y| w.g(y[0]), true);
             }

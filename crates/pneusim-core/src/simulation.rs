@@ -232,6 +232,12 @@ impl Simulation {
         self.openings
     }
 
+    /// Which chambers' exhaust runs through the cushion throttle now, (chamber 1, chamber 2)
+    /// (model-reference.md §17.4; both false without cushions).
+    pub fn cushioned(&self) -> crate::cushion::Active {
+        self.cushion
+    }
+
     /// The actuator's equations.
     pub fn actuator(&self) -> &Actuator {
         &self.actuator

@@ -53,3 +53,34 @@ fn cushion_length_must_fit_the_stroke() {
     let keys: Vec<String> = s.validate().unwrap_err().into_iter().map(|e| e.key).collect();
     assert_eq!(keys, ["cylinder.cushion_length"]);
 }
+
+#[test]
+fn a_cushion_that_x_just_enters_within_one_step_switches_on() {
+    // A frictionless parabola (pushed back at 5000 m/s², large chambers) whose apex lies
+    // 0.1 mm inside the right cushion, l_c = 20 mm: x is inside for 0.4 ms, within one step.
+    // A watch 0.05 mm inside stops the run there, where the cushion must be on.
+    let (a, d, past): (f64, f64, f64) = (5000.0, 0.1, 1e-4);
+    let mut s = Scenario::default();
+    s.params.leakage.gap = 0.0;
+    s.params.load.coulomb_friction = 0.0;
+    s.params.load.viscous_friction = 0.0;
+    s.params.load.force = 1e4;
+    s.params.cylinder.dead_volume_1 = 1.0;
+    s.params.cylinder.dead_volume_2 = 1.0;
+    s.params.cylinder.cushion_length = 0.02;
+    let boundary = s.params.cylinder.stroke - 0.02;
+    s.initial.position = boundary - d;
+    s.initial.velocity = (2.0 * a * (d + past)).sqrt();
+    let mut sim = Simulation::new(&s.params, &s.initial, &s.simulation).unwrap();
+    assert_eq!(sim.cushioned(), (false, false));
+    let watch = [PositionWatch { threshold: boundary + 0.5 * past, above: true }];
+    let mut none = OutputGrid::NONE;
+    let stop = sim.integrate(0.02, &watch, &mut none, |_| {}).unwrap();
+    println!("{stop:?} at t = {} s, x = {} m; cushioned {:?}", sim.time(), sim.state().x, sim.cushioned());
+    assert_eq!(stop, Stop::Watch { index: 0 });
+    assert_eq!(sim.cushioned(), (false, true), "inside the right cushion");
+    // 3 ms after the apex, 22.5 mm back toward the left cushion.
+    sim.advance_to(s.initial.velocity / a + 3e-3).unwrap();
+    println!("then x = {} m", sim.state().x);
+    assert_eq!(sim.cushioned(), (false, false), "out of it again");
+}
