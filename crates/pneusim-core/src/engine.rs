@@ -46,6 +46,13 @@ impl Phase<'_> {
         self.add_table_force_to(t, &mut d.v);
     }
 
+    /// Which of the cushion root functions ([`crate::cushion::Cushion::roots`]) can fire in this
+    /// phase: entering a cushion that is off, leaving one that is on.
+    #[inline]
+    fn cushion_roots_watched(&self) -> [bool; 4] {
+        [!self.cushion.0, self.cushion.0, !self.cushion.1, self.cushion.1]
+    }
+
     /// Adds −F_tab(t)/M to `dv` (dv/dt) of a free piston.
     #[inline]
     fn add_table_force_to(&self, t: f64, dv: &mut f64) {
@@ -476,7 +483,7 @@ where
             if cushion.enabled() {
                 // Cushion boundaries: enter or leave each end's cushion (crate::cushion).
                 let (r0, r1) = (cushion.roots(y0[0]), cushion.roots(y1[0]));
-                let active = [!phase.cushion.0, phase.cushion.0, !phase.cushion.1, phase.cushion.1];
+                let active = phase.cushion_roots_watched();
                 for k in (0..4).filter(|&k| active[k]) {
                     consider(r0[k], r1[k], Event::Cushion(k), &|y| cushion.roots(y[0])[k], false);
                 }
@@ -572,7 +579,7 @@ where
             reached(ev, &|y| sign * (y[0] - end), false);
             let cushion = &phase.actuator.cushion;
             if cushion.enabled() {
-                let active = [!phase.cushion.0, phase.cushion.0, !phase.cushion.1, phase.cushion.1];
+                let active = phase.cushion_roots_watched();
                 for k in (0..4).filter(|&k| active[k]) {
                     reached(Event::Cushion(k), &|y| cushion.roots(y[0])[k], false);
                 }
