@@ -588,6 +588,26 @@ where
                 reached(Event::Watch(i), &|y| w.g(y[0]), true);
             }
         }
+        if layout.has_spool() {
+            // The same for the spool: an overshoot that touches ±1 and turns back within the
+            // step is found from the apex of s, where ṡ = 0.
+            let i = layout.spool_index();
+            let (r0, r1) = (y0[i + 1], y1[i + 1]);
+            if r0 * r1 < 0.0 {
+                let dir = r0.signum();
+                let rate = |t| dir * self.ode.interpolate(t)[i + 1];
+                let t_apex = locate_root(rate, t0, dir * r0, t1, dir * r1, EVENT_TIME_TOLERANCE);
+                let g = |y: &[f64; N]| dir * y[i] - 1.0;
+                let (g0, ga) = (g(&y0), g(&self.ode.interpolate(t_apex)));
+                if g0 < 0.0 && g(&y1) < 0.0 && ga >= 0.0 {
+                    let gt = |t| g(&self.ode.interpolate(t));
+                    let te = locate_root(gt, t0, g0, t_apex, ga, EVENT_TIME_TOLERANCE);
+                    if first.is_none_or(|(tf, _)| te < tf) {
+                        first = Some((te, Event::SpoolStop));
+                    }
+                }
+            }
+        }
         if phase.mode == Mode::Free {
             // A step that starts on or past a stop moving into it hits it at once: a restart
             // at an event located just past the stop's position (a position trigger at x = 0

@@ -86,6 +86,37 @@ fn spool_end_stop_holds_the_spool_at_full_stroke() {
 }
 
 #[test]
+fn a_spool_overshoot_that_just_touches_the_stop_is_held_there() {
+    // An underdamped step whose first peak would pass +1 (−1) by 1e-4 … 1e-6: s stays above
+    // 1 − 1e-4 for well under a step, so the touch is found from the apex of s (ṡ = 0). The
+    // spool must not pass its stop; it then falls back from it.
+    use pneusim_core::simulation::OutputGrid;
+    for (zeta, past, sign) in [(0.1, 1e-4, 1.0), (0.3, 1e-5, 1.0), (0.3, 1e-4, -1.0), (0.1, 1e-6, -1.0)] {
+        let s = second_order(100.0, zeta);
+        let overshoot = (-zeta * std::f64::consts::PI / (1.0f64 - zeta * zeta).sqrt()).exp();
+        let u = sign * (1.0 + past) / (1.0 + overshoot);
+        let mut sim = Simulation::new(&s.params, &s.initial, &s.simulation).unwrap();
+        sim.command(&ValveCommand::Spool(u)).unwrap();
+        // Every microsecond from the solver's own dense output.
+        let mut grid = OutputGrid::new(0.05, 1e-6);
+        let mut peak = f64::NEG_INFINITY;
+        sim.integrate(0.05, &[], &mut grid, |seg| {
+            for k in seg.instants.clone() {
+                peak = peak.max(sign * seg.state(k, 293.15).spool);
+            }
+        })
+        .unwrap();
+        println!("ζ = {zeta}, past {past:e}, sign {sign}: peak |s| − 1 = {:e}", peak - 1.0);
+        assert!(
+            peak <= 1.0 + 1e-12,
+            "ζ = {zeta}, past {past:e}: the spool passed its stop by {:e}",
+            peak - 1.0
+        );
+        assert!(peak > 1.0 - 1e-6, "ζ = {zeta}: it should reach the stop, peak {peak}");
+    }
+}
+
+#[test]
 fn overlap_gives_no_flow_inside_the_dead_band() {
     for dynamics in [ValveDynamics::Ideal, ValveDynamics::SecondOrder] {
         let mut s = second_order(100.0, 0.7);
