@@ -270,3 +270,26 @@ fn restart_estimating_takes_the_smaller_of_the_estimate_and_the_last_proposal() 
     s.step(&Kepler, 10.0).unwrap();
     assert_eq!(s.h_last(), 1e-5);
 }
+
+/// y' = 1 below y = 1 and −1 above: a solution that reaches 1 and then chatters about it.
+struct Chatter;
+impl OdeSystem<1> for Chatter {
+    fn rhs(&self, _t: f64, y: &[f64; 1]) -> [f64; 1] {
+        [if y[0] < 1.0 { 1.0 } else { -1.0 }]
+    }
+}
+
+#[test]
+fn an_error_that_does_not_shrink_with_the_step_gets_the_largest_cut() {
+    // Across the switch the error of a step does not fall as h^q, so cuts from the error alone
+    // (err^{1/4}/0.9 per attempt) take many attempts each time; after a failure whose error fell
+    // by less than the step, the step is cut by fac_min at once.
+    let mut s = Rosenbrock::new(0.0, [0.9], Tolerances::uniform(1e-6, 1e-6), Options::default());
+    while s.t() < 0.2 {
+        s.step(&Chatter, 0.2).unwrap();
+    }
+    let st = s.stats();
+    println!("chattering: y = {}, {st:?}", s.y()[0]);
+    assert!((s.y()[0] - 1.0).abs() < 1e-5);
+    assert!(st.rejected * 20 < st.accepted, "{} rejected of {} accepted", st.rejected, st.accepted);
+}
