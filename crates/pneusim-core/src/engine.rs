@@ -13,6 +13,9 @@ use crate::valve::Openings;
 /// |v| ≤ this many v_s is the zone where the smoothed Coulomb friction turns over.
 const FRICTION_ZONE: f64 = 5.0;
 
+/// A root function of the state: an event fires where it crosses from g < 0 to g ≥ 0.
+type Root<'a, const N: usize> = &'a dyn Fn(&[f64; N]) -> f64;
+
 /// Events are located in time to within this [s].
 pub const EVENT_TIME_TOLERANCE: f64 = 1e-12;
 
@@ -524,87 +527,66 @@ where
         for (i, w) in watches.iter().enumerate() {
             consider(w.g(y0[0]), w.g(y1[0]), Event::Watch(i), &|y| w.g(y[0]), true);
         }
-        if phase.mode == Mode::Free {
-            // A step that starts at a stop it has just rebounded from (g = 0, moving away) and
-            // ends beyond it flew out and back inside the step (model-reference.md §15.1): bracket the
-            // return impact from the apex, where v = 0.
-            let returns = [(Event::LeftStop, 1.0), (Event::RightStop, -1.0)];
-            for (ev, away) in returns {
-                let g = |y: &[f64; N]| if away > 0.0 { -y[0] } else { y[0] - stroke };
-                let (g0, g1) = (g(&y0), g(&y1));
-                let (w0, w1) = (away * y0[1], away * y1[1]);
-                if g0 == 0.0 && g1 > 0.0 && w0 > 0.0 && w1 < 0.0 {
-                    let vel = |t| away * self.ode.interpolate(t)[1];
-                    let t_apex = locate_root(vel, t0, w0, t1, w1, EVENT_TIME_TOLERANCE);
-                    let gt = |t| g(&self.ode.interpolate(t));
-                    let ga = gt(t_apex);
-                    let te = if ga < 0.0 {
-                        locate_root(gt, t_apex, ga, t1, g1, EVENT_TIME_TOLERANCE)
-                    } else {
-                        t_apex
-                    };
-                    if first.is_none_or(|(tf, _)| te < tf) {
-                        first = Some((te, ev));
-                    }
-                }
+        // The earliest event so far, where an event at the same time wins only with `ties_win`.
+        let mut note = |te: f64, ev: Event, ties_win: bool| {
+            if first.is_none_or(|(tf, _)| te < tf || (ties_win && te == tf)) {
+                first = Some((te, ev));
             }
-        }
-        if phase.mode == Mode::Free && y0[1] * y1[1] < 0.0 {
-            // The piston turns within the step. A stop, a cushion boundary or a position
-            // trigger that x reaches and leaves again before the step ends (a piston that just
-            // touches the stop and is pushed back) has g < 0 at both ends: found from the
-            // apex, where v = 0.
-            let dir = y0[1].signum();
-            let vel = |t| dir * self.ode.interpolate(t)[1];
-            let t_apex = locate_root(vel, t0, dir * y0[1], t1, dir * y1[1], EVENT_TIME_TOLERANCE);
-            let y_apex = self.ode.interpolate(t_apex);
-            let stop = if dir > 0.0 { (Event::RightStop, stroke, 1.0) } else { (Event::LeftStop, 0.0, -1.0) };
-            let (ev, end, sign) = stop;
-            let mut reached = |ev: Event, g: &dyn Fn(&[f64; N]) -> f64, ties_win: bool| {
-                let (g0, ga) = (g(&y0), g(&y_apex));
-                if g0 < 0.0 && g(&y1) < 0.0 && ga >= 0.0 {
-                    let te = locate_root(
-                        |t| g(&self.ode.interpolate(t)),
-                        t0,
-                        g0,
-                        t_apex,
-                        ga,
-                        EVENT_TIME_TOLERANCE,
-                    );
-                    if first.is_none_or(|(tf, _)| te < tf || (ties_win && te == tf)) {
-                        first = Some((te, ev));
-                    }
-                }
+        };
+        if phase.mode == Mode::Free
+            && let Some(apex) = self.turning_point(1, t0, &y0, t1, &y1)
+        {
+            // The piston turns within the step, at the apex (t_a, y_a) where v = 0.
+            let (t_apex, y_apex) = apex;
+            // The impact roots: x falls to 0, x rises to L; one stop lies behind the piston, one ahead.
+            let left = |y: &[f64; N]| -y[0];
+            let right = |y: &[f64; N]| y[0] - stroke;
+            let ((behind, g_behind), (ahead, g_ahead)): ((Event, Root<N>), (Event, Root<N>)) = if y0[1] > 0.0
+            {
+                ((Event::LeftStop, &left), (Event::RightStop, &right))
+            } else {
+                ((Event::RightStop, &right), (Event::LeftStop, &left))
             };
-            reached(ev, &|y| sign * (y[0] - end), false);
+            // A step that starts at a stop it has just rebounded from (g = 0, moving away) and
+            // ends beyond it flew out and back inside the step (model-reference.md §15.1): the
+            // return impact lies after the apex.
+            let g1 = g_behind(&y1);
+            if g_behind(&y0) == 0.0 && g1 > 0.0 {
+                let ga = g_behind(&y_apex);
+                let gt = |t| g_behind(&self.ode.interpolate(t));
+                let te =
+                    if ga < 0.0 { locate_root(gt, t_apex, ga, t1, g1, EVENT_TIME_TOLERANCE) } else { t_apex };
+                note(te, behind, false);
+            }
+            // A stop, a cushion boundary or a position trigger that x reaches and leaves again
+            // before the step ends (a piston that just touches the stop and is pushed back) has
+            // g < 0 at both ends: it is reached before the apex.
+            if let Some(te) = self.touch(g_ahead, t0, &y0, &y1, apex) {
+                note(te, ahead, false);
+            }
             let cushion = &phase.actuator.cushion;
             if cushion.enabled() {
                 let active = phase.cushion_roots_watched();
                 for k in (0..4).filter(|&k| active[k]) {
-                    reached(Event::Cushion(k), &|y| cushion.roots(y[0])[k], false);
+                    if let Some(te) = self.touch(&|y| cushion.roots(y[0])[k], t0, &y0, &y1, apex) {
+                        note(te, Event::Cushion(k), false);
+                    }
                 }
             }
             for (i, w) in watches.iter().enumerate() {
-                reached(Event::Watch(i), &|y| w.g(y[0]), true);
+                if let Some(te) = self.touch(&|y| w.g(y[0]), t0, &y0, &y1, apex) {
+                    note(te, Event::Watch(i), true);
+                }
             }
         }
         if layout.has_spool() {
             // The same for the spool: an overshoot that touches ±1 and turns back within the
-            // step is found from the apex of s, where ṡ = 0.
+            // step is reached before the apex of s, where ṡ = 0.
             let i = layout.spool_index();
-            let (r0, r1) = (y0[i + 1], y1[i + 1]);
-            if r0 * r1 < 0.0 {
-                let dir = r0.signum();
-                let rate = |t| dir * self.ode.interpolate(t)[i + 1];
-                let t_apex = locate_root(rate, t0, dir * r0, t1, dir * r1, EVENT_TIME_TOLERANCE);
-                let g = |y: &[f64; N]| dir * y[i] - 1.0;
-                let (g0, ga) = (g(&y0), g(&self.ode.interpolate(t_apex)));
-                if g0 < 0.0 && g(&y1) < 0.0 && ga >= 0.0 {
-                    let gt = |t| g(&self.ode.interpolate(t));
-                    let te = locate_root(gt, t0, g0, t_apex, ga, EVENT_TIME_TOLERANCE);
-                    if first.is_none_or(|(tf, _)| te < tf) {
-                        first = Some((te, Event::SpoolStop));
-                    }
+            if let Some(apex) = self.turning_point(i + 1, t0, &y0, t1, &y1) {
+                let dir = y0[i + 1].signum();
+                if let Some(te) = self.touch(&|y| dir * y[i] - 1.0, t0, &y0, &y1, apex) {
+                    note(te, Event::SpoolStop, false);
                 }
             }
         }
@@ -622,7 +604,49 @@ where
     }
 }
 
-/// Whether a root function with values `g0`, `g1` at the ends of a step may cross from
+impl<const N: usize> Solver<N>
+where
+    for<'a> Phase<'a>: OdeSystem<N>,
+{
+    /// Where state component `i` (a rate: v or ṡ) changes sign within the last step, from
+    /// `(t0, y0)` to `(t1, y1)`: the time of its zero, the apex of the position it drives,
+    /// and the state there.
+    fn turning_point(
+        &self,
+        i: usize,
+        t0: f64,
+        y0: &[f64; N],
+        t1: f64,
+        y1: &[f64; N],
+    ) -> Option<(f64, [f64; N])> {
+        let (r0, r1) = (y0[i], y1[i]);
+        if r0 * r1 >= 0.0 {
+            return None;
+        }
+        let dir = r0.signum();
+        let rate = |t| dir * self.ode.interpolate(t)[i];
+        let t = locate_root(rate, t0, dir * r0, t1, dir * r1, EVENT_TIME_TOLERANCE);
+        Some((t, self.ode.interpolate(t)))
+    }
+
+    /// Where `g`, negative at both ends `y0`, `y1` of the last step but not at its turning
+    /// point `apex` ([`Solver::turning_point`]), first reaches 0: an excursion that the signs
+    /// at the ends do not show.
+    fn touch(
+        &self,
+        g: Root<N>,
+        t0: f64,
+        y0: &[f64; N],
+        y1: &[f64; N],
+        (t_apex, y_apex): (f64, [f64; N]),
+    ) -> Option<f64> {
+        let (g0, ga) = (g(y0), g(&y_apex));
+        (g0 < 0.0 && g(y1) < 0.0 && ga >= 0.0)
+            .then(|| locate_root(|t| g(&self.ode.interpolate(t)), t0, g0, t_apex, ga, EVENT_TIME_TOLERANCE))
+    }
+}
+
+/// Whether a root function with values `g0`, `g1` at the ends of a step may cross from/// Whether a root function with values `g0`, `g1` at the ends of a step may cross from
 /// g < 0 to g ≥ 0 within it: it ends non-negative after starting negative, or starts on the
 /// boundary and ends positive ([`return_bracket`] then looks for an excursion below 0).
 #[inline(always)]
