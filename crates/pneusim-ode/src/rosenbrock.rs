@@ -1104,9 +1104,7 @@ impl<const N: usize> DenseStep<N> {
     /// Component `i` of the interpolant at θ.
     #[inline]
     pub fn eval_component(&self, i: usize, theta: f64) -> f64 {
-        let th1 = 1.0 - theta;
-        let (y0, y1) = (self.y_prev[i], self.y[i]);
-        y0 + theta * ((y1 - y0) + th1 * (self.q1[i] + theta * (self.q2[i] + theta * self.q3[i])))
+        interpolant(self.y_prev[i], self.y[i], self.q1[i], self.q2[i], self.q3[i], theta)
     }
 }
 
@@ -1123,12 +1121,13 @@ fn continuous_extension<const N: usize>(
     q3: &[f64; N],
     theta: f64,
 ) -> [f64; N] {
-    let th1 = 1.0 - theta;
-    let mut out = [0.0; N];
-    for i in 0..N {
-        out[i] = y0[i] + theta * ((y1[i] - y0[i]) + th1 * (q1[i] + theta * (q2[i] + theta * q3[i])));
-    }
-    out
+    std::array::from_fn(|i| interpolant(y0[i], y1[i], q1[i], q2[i], q3[i], theta))
+}
+
+/// One component of [`continuous_extension`].
+#[inline(always)]
+fn interpolant(y0: f64, y1: f64, q1: f64, q2: f64, q3: f64, theta: f64) -> f64 {
+    y0 + theta * ((y1 - y0) + (1.0 - theta) * (q1 + theta * (q2 + theta * q3)))
 }
 
 #[cfg(test)]
