@@ -169,8 +169,8 @@ impl Segment {
         for (i, column) in columns.iter_mut().enumerate().take(self.n) {
             debug_assert_eq!(column.len(), self.instants.start);
             match (i, self.pinned) {
-                (0, Some(x)) => column.extend(std::iter::repeat_n(x, n)),
-                (1, Some(_)) => column.extend(std::iter::repeat_n(0.0, n)),
+                (0, Some(x)) => column.resize(column.len() + n, x),
+                (1, Some(_)) => column.resize(column.len() + n, 0.0),
                 _ => {
                     // The interpolant as a quartic in θ, evaluated by Horner's rule:
                     // (1−θ)y0 + θ[y1 + (1−θ)(q1 + θq2 + θ²q3)]
@@ -230,9 +230,10 @@ fn force_column_lanes(p1: &[f64], p2: &[f64], (a1, a2): (f64, f64)) -> Vec<f64> 
 /// This fills most of a run's output and is written so that it vectorises: the index is an
 /// i32 (packed i32 → f64 conversion exists on every x86-64, unlike i64 or u64; one step
 /// holds far fewer than 2³¹ output instants). On x86-64 processors with AVX2 and fused
-/// multiply-add the same code is compiled again for four lanes with each `x·y + z` fused
-/// (one rounding instead of two; eight AVX-512 lanes measured slower); elsewhere each is a
-/// multiply then an add.
+/// multiply-add it runs as [`append_quartic_avx2`], four lanes with each `x·y + z` fused
+/// (one rounding instead of two; eight AVX-512 lanes measured slower, and the compiled
+/// generic kernel's scalar remainder cost about as much as its vector loop on a step's few
+/// dozen instants); elsewhere each is a multiply then an add.
 #[inline]
 fn append_quartic(column: &mut Vec<f64>, n: usize, a: f64, b: f64, c: [f64; 5]) {
     let n = i32::try_from(n).expect("fewer than 2^31 output instants in one step");
@@ -245,10 +246,38 @@ fn append_quartic(column: &mut Vec<f64>, n: usize, a: f64, b: f64, c: [f64; 5]) 
     append_quartic_lanes(column, n, a, b, c, |x, y, z| x * y + z);
 }
 
+/// [`append_quartic_lanes`] with `f64::mul_add`, written out in AVX2 intrinsics: whole groups
+/// of four values, the last group's surplus written past the column's end (into its spare
+/// capacity, never made part of it), so that a step's few dozen instants need no scalar
+/// remainder loop. θ_j = j·b + a fused, with j counted in f64 (exact below 2⁵³): the same
+/// numbers as the generic kernel with `f64::mul_add`.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 fn append_quartic_avx2(column: &mut Vec<f64>, n: i32, a: f64, b: f64, c: [f64; 5]) {
-    append_quartic_lanes(column, n, a, b, c, f64::mul_add);
+    use std::arch::x86_64::{
+        _mm256_add_pd, _mm256_fmadd_pd, _mm256_set_pd, _mm256_set1_pd, _mm256_storeu_pd,
+    };
+    let (len, count) = (column.len(), n.max(0) as usize);
+    let groups = count.div_ceil(4);
+    column.reserve(4 * groups);
+    let (a, b, four) = (_mm256_set1_pd(a), _mm256_set1_pd(b), _mm256_set1_pd(4.0));
+    let c = c.map(|x| _mm256_set1_pd(x));
+    let mut j = _mm256_set_pd(3.0, 2.0, 1.0, 0.0);
+    // SAFETY: `reserve` made room for 4·groups values after the first `len`; exactly those
+    // are written, and only the first `count` ≤ 4·groups of them become part of the column.
+    unsafe {
+        let end = column.as_mut_ptr().add(len);
+        for g in 0..groups {
+            let th = _mm256_fmadd_pd(j, b, a);
+            let p = _mm256_fmadd_pd(th, c[4], c[3]);
+            let p = _mm256_fmadd_pd(th, p, c[2]);
+            let p = _mm256_fmadd_pd(th, p, c[1]);
+            let p = _mm256_fmadd_pd(th, p, c[0]);
+            _mm256_storeu_pd(end.add(4 * g), p);
+            j = _mm256_add_pd(j, four);
+        }
+        column.set_len(len + count);
+    }
 }
 
 /// The kernel, with `madd(x, y, z)` = x·y + z fused or not.
@@ -313,6 +342,35 @@ mod tests {
         #[cfg(target_arch = "x86_64")]
         if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
             assert_eq!(taken, fused, "AVX2 + FMA kernel");
+        }
+    }
+
+    #[test]
+    fn short_runs_append_exactly_their_values_after_the_column() {
+        // A step's instants rarely fill whole groups of lanes: every count from 0 to 9, onto
+        // a column that already holds values and has no spare capacity.
+        let c = [2.0, -1.0, 0.5, 0.25, -0.125];
+        for n in 0..10 {
+            let mut column = vec![7.0, 8.0, 9.0];
+            column.shrink_to_fit();
+            append_quartic(&mut column, n, 0.1, 0.3, c);
+            let mut fused = vec![7.0, 8.0, 9.0];
+            append_quartic_lanes(&mut fused, n as i32, 0.1, 0.3, c, f64::mul_add);
+            assert_eq!(column.len(), 3 + n, "{n} values");
+            assert_eq!(column[..3], [7.0, 8.0, 9.0], "{n} values: the column's own untouched");
+            for j in 0..n {
+                let th = 0.1 + 0.3 * j as f64;
+                let want = c[0] + th * (c[1] + th * (c[2] + th * (c[3] + th * c[4])));
+                assert!(
+                    (column[3 + j] - want).abs() <= 1e-15,
+                    "{n} values, θ_{j}: {} vs {want}",
+                    column[3 + j]
+                );
+            }
+            #[cfg(target_arch = "x86_64")]
+            if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
+                assert_eq!(column, fused, "{n} values: the AVX2 kernel is the fused generic one");
+            }
         }
     }
 }

@@ -220,7 +220,8 @@ fn run_with(
     let n = grid.last + 1;
     let layout = sim.actuator().layout();
     let mut extremes = Extremes::new(sim.actuator().state_scale_vector(), areas);
-    let mut states: Vec<Vec<f64>> = (0..layout.len()).map(|_| Vec::with_capacity(n)).collect();
+    // Three more than the instants: the output kernel writes whole groups of four.
+    let mut states: Vec<Vec<f64>> = (0..layout.len()).map(|_| Vec::with_capacity(n + 3)).collect();
     let commands = &scenario.commands;
     let mut fired_at: Vec<Option<f64>> = vec![None; commands.len()];
 
