@@ -193,12 +193,22 @@ impl Extremes {
 
     fn include(&mut self, segment: &crate::output::Segment) {
         let n = segment.len();
+        // Plain comparisons rather than f64::min/max, which cost more and run once a step:
+        // a NaN is passed over by both.
+        let widen = |(lo, hi): (&mut f64, &mut f64), y: f64| {
+            if y < *lo {
+                *lo = y;
+            }
+            if y > *hi {
+                *hi = y;
+            }
+        };
         for end in segment.ends() {
             for ((lo, hi), &y) in self.lo.iter_mut().zip(&mut self.hi).zip(&end[..n]) {
-                (*lo, *hi) = (lo.min(y), hi.max(y));
+                widen((lo, hi), y);
             }
             let f = crate::model::cylinder_force(end[2], end[3], self.areas.0, self.areas.1);
-            self.force = (self.force.0.min(f), self.force.1.max(f));
+            widen((&mut self.force.0, &mut self.force.1), f);
         }
     }
 }
