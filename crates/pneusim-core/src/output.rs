@@ -246,6 +246,11 @@ fn append_quartic(column: &mut Vec<f64>, n: usize, a: f64, b: f64, c: [f64; 5]) 
     append_quartic_lanes(column, n, a, b, c, |x, y, z| x * y + z);
 }
 
+/// Values per group of [`append_quartic_avx2`], the lanes of one AVX2 register: a column it
+/// appends to may receive up to `GROUP − 1` values past its end (in its spare capacity), so
+/// a column sized beforehand holds `GROUP − 1` more than its instants.
+pub(crate) const GROUP: usize = 4;
+
 /// [`append_quartic_lanes`] with `f64::mul_add`, written out in AVX2 intrinsics: whole groups
 /// of four values, the last group's surplus written past the column's end (into its spare
 /// capacity, never made part of it), so that a step's few dozen instants need no scalar
@@ -258,13 +263,14 @@ fn append_quartic_avx2(column: &mut Vec<f64>, n: i32, a: f64, b: f64, c: [f64; 5
         _mm256_add_pd, _mm256_fmadd_pd, _mm256_set_pd, _mm256_set1_pd, _mm256_storeu_pd,
     };
     let (len, count) = (column.len(), n.max(0) as usize);
-    let groups = count.div_ceil(4);
-    column.reserve(4 * groups);
-    let (a, b, four) = (_mm256_set1_pd(a), _mm256_set1_pd(b), _mm256_set1_pd(4.0));
+    let groups = count.div_ceil(GROUP);
+    column.reserve(GROUP * groups);
+    let (a, b, step) = (_mm256_set1_pd(a), _mm256_set1_pd(b), _mm256_set1_pd(GROUP as f64));
     let c = c.map(|x| _mm256_set1_pd(x));
+    // The indices of the first group, j = 0 … GROUP − 1 (highest lane first).
     let mut j = _mm256_set_pd(3.0, 2.0, 1.0, 0.0);
-    // SAFETY: `reserve` made room for 4·groups values after the first `len`; exactly those
-    // are written, and only the first `count` ≤ 4·groups of them become part of the column.
+    // SAFETY: `reserve` made room for GROUP·groups values after the first `len`; exactly
+    // those are written, and only the first `count` ≤ GROUP·groups become part of the column.
     unsafe {
         let end = column.as_mut_ptr().add(len);
         for g in 0..groups {
@@ -273,8 +279,8 @@ fn append_quartic_avx2(column: &mut Vec<f64>, n: i32, a: f64, b: f64, c: [f64; 5
             let p = _mm256_fmadd_pd(th, p, c[2]);
             let p = _mm256_fmadd_pd(th, p, c[1]);
             let p = _mm256_fmadd_pd(th, p, c[0]);
-            _mm256_storeu_pd(end.add(4 * g), p);
-            j = _mm256_add_pd(j, four);
+            _mm256_storeu_pd(end.add(GROUP * g), p);
+            j = _mm256_add_pd(j, step);
         }
         column.set_len(len + count);
     }

@@ -230,8 +230,9 @@ fn run_with(
     let n = grid.last + 1;
     let layout = sim.actuator().layout();
     let mut extremes = Extremes::new(sim.actuator().state_scale_vector(), areas);
-    // Three more than the instants: the output kernel writes whole groups of four.
-    let mut states: Vec<Vec<f64>> = (0..layout.len()).map(|_| Vec::with_capacity(n + 3)).collect();
+    // Room for the output kernel's last group past the instants (crate::output::GROUP).
+    let capacity = n + crate::output::GROUP - 1;
+    let mut states: Vec<Vec<f64>> = (0..layout.len()).map(|_| Vec::with_capacity(capacity)).collect();
     let commands = &scenario.commands;
     let mut fired_at: Vec<Option<f64>> = vec![None; commands.len()];
 
