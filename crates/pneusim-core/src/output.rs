@@ -329,6 +329,11 @@ mod tests {
         }
     }
 
+    /// c0 + θ·(c1 + θ·(c2 + θ·(c3 + θ·c4))), each product and sum rounded on its own.
+    fn horner(c: [f64; 5], th: f64) -> f64 {
+        c[0] + th * (c[1] + th * (c[2] + th * (c[3] + th * c[4])))
+    }
+
     #[test]
     fn the_quartic_kernels_evaluate_the_polynomial() {
         // Whichever kernel this processor takes, and both formulas, against Horner's rule.
@@ -340,7 +345,7 @@ mod tests {
         assert_eq!(taken.len(), 1001);
         for j in 0..1001 {
             let th = 0.013 + j as f64 * 9.87e-4;
-            let want = c[0] + th * (c[1] + th * (c[2] + th * (c[3] + th * c[4])));
+            let want = horner(c, th);
             assert_eq!(plain[j], want, "θ_{j}, multiply then add");
             assert!((fused[j] - want).abs() <= 1e-15 * want.abs(), "θ_{j}, fused: {} vs {want}", fused[j]);
             assert!(taken[j] == fused[j] || taken[j] == plain[j], "θ_{j}: {} is neither formula", taken[j]);
@@ -366,7 +371,7 @@ mod tests {
             assert_eq!(column[..3], [7.0, 8.0, 9.0], "{n} values: the column's own untouched");
             for j in 0..n {
                 let th = 0.1 + 0.3 * j as f64;
-                let want = c[0] + th * (c[1] + th * (c[2] + th * (c[3] + th * c[4])));
+                let want = horner(c, th);
                 assert!(
                     (column[3 + j] - want).abs() <= 1e-15,
                     "{n} values, θ_{j}: {} vs {want}",
