@@ -157,7 +157,9 @@ impl Segment {
 
     /// Appends the states at the segment's instants to `columns` (one per state, each
     /// holding exactly the instants before this segment), one state component at a time so
-    /// that each loop is a plain polynomial evaluation.
+    /// that each loop is a plain polynomial evaluation. Position samples are the interpolant's,
+    /// which next to a release or an impact can lie past the stop by its error (about 1e-11 m):
+    /// [`clamp_column`] holds a column within the stroke.
     pub fn append_to(&self, columns: &mut [Vec<f64>]) {
         let n = self.instants.len();
         // θ_j = (t_{k0+j} − t_prev)/h = a + j·b
@@ -222,6 +224,45 @@ fn force_column_lanes(p1: &[f64], p2: &[f64], (a1, a2): (f64, f64)) -> Vec<f64> 
         pairs.map(|(&p1, &p2)| cylinder_force(p1, p2, a1, a1)).collect()
     } else {
         pairs.map(|(&p1, &p2)| cylinder_force(p1, p2, a1, a2)).collect()
+    }
+}
+
+/// Holds the samples of the position column `x` within the stroke [0, `stroke`].
+///
+/// A free piston leaves a stop with v = 0 and reaches one at an impact located in time to
+/// within 1e-12 s, and the interpolant of the step next to such an end can stray past the
+/// stop by its own error (up to a few 1e-11 m measured at the default tolerances): a position
+/// the model does not have. [`crate::run::run`] holds its x column so; on x86-64 processors
+/// with AVX2 four lanes at a time.
+pub fn clamp_column(x: &mut [f64], stroke: f64) {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the processor supports AVX2, checked just above.
+        unsafe { clamp_column_avx2(x, stroke) };
+        return;
+    }
+    for v in x {
+        *v = v.clamp(0.0, stroke);
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn clamp_column_avx2(x: &mut [f64], stroke: f64) {
+    use std::arch::x86_64::{
+        _mm256_loadu_pd, _mm256_max_pd, _mm256_min_pd, _mm256_set1_pd, _mm256_storeu_pd,
+    };
+    let (lo, hi) = (_mm256_set1_pd(0.0), _mm256_set1_pd(stroke));
+    let mut groups = x.chunks_exact_mut(GROUP);
+    for g in &mut groups {
+        // SAFETY: `g` holds exactly GROUP = 4 values.
+        unsafe {
+            let v = _mm256_loadu_pd(g.as_ptr());
+            _mm256_storeu_pd(g.as_mut_ptr(), _mm256_min_pd(_mm256_max_pd(v, lo), hi));
+        }
+    }
+    for v in groups.into_remainder() {
+        *v = v.clamp(0.0, stroke);
     }
 }
 
@@ -313,6 +354,19 @@ mod tests {
         assert_eq!(times.len(), 7001);
         for (k, &t) in times.iter().enumerate() {
             assert_eq!(t, grid.time(k), "instant {k}");
+        }
+    }
+
+    #[test]
+    fn clamping_holds_every_sample_within_the_stroke() {
+        // Every length from 0 to 9 (whole groups of lanes and remainders), values past both
+        // ends and inside.
+        for n in 0..10 {
+            let x: Vec<f64> = (0..n).map(|k| [-3.8e-11, 0.0, 0.05, 0.1, 0.1 + 5.5e-12][k % 5]).collect();
+            let mut clamped = x.clone();
+            clamp_column(&mut clamped, 0.1);
+            let want: Vec<f64> = x.iter().map(|v| v.clamp(0.0, 0.1)).collect();
+            assert_eq!(clamped, want, "{n} samples");
         }
     }
 
