@@ -125,17 +125,37 @@ impl Segment {
         false
     }
 
+    /// θ_j = a + j·b of the segment's instants t_{k0+j} = (k0 + j)·Δ on its step, (a, b) =
+    /// ((k0·Δ − t_prev)/h, Δ/h); (0, 0) on an empty step.
     #[inline]
-    fn component(&self, i: usize, theta: f64) -> f64 {
-        let th1 = 1.0 - theta;
-        th1 * self.y0[i]
-            + theta * (self.y1[i] + th1 * (self.q1[i] + theta * (self.q2[i] + theta * self.q3[i])))
+    fn theta_line(&self) -> (f64, f64) {
+        if self.h > 0.0 {
+            ((self.instants.start as f64 * self.interval - self.t_prev) / self.h, self.interval / self.h)
+        } else {
+            (0.0, 0.0)
+        }
     }
 
-    /// The state at instant k; `temperature` fills T1, T2 when the segment has none.
+    /// Component `i` of the interpolant (1−θ)y0 + θ[y1 + (1−θ)(q1 + θq2 + θ²q3)] as the quartic
+    /// y0 + θ(y1 − y0 + q1) + θ²(q2 − q1) + θ³(q3 − q2) − θ⁴q3, lowest power first.
+    #[inline]
+    fn quartic(&self, i: usize) -> [f64; 5] {
+        let (y0, y1, q1, q2, q3) = (self.y0[i], self.y1[i], self.q1[i], self.q2[i], self.q3[i]);
+        [y0, y1 - y0 + q1, q2 - q1, q3 - q2, -q3]
+    }
+
+    /// The state at instant k; `temperature` fills T1, T2 when the segment has none. The same
+    /// numbers as [`Segment::append_to`] appends where the processor has fused multiply-add
+    /// (θ and Horner's rule fused), else equal to rounding.
     pub fn state(&self, k: usize, temperature: f64) -> State {
-        let theta = if self.h > 0.0 { (k as f64 * self.interval - self.t_prev) / self.h } else { 0.0 };
-        let y: Vec<f64> = (0..self.n).map(|i| self.component(i, theta)).collect();
+        let (a, b) = self.theta_line();
+        let theta = (k as f64 - self.instants.start as f64).mul_add(b, a);
+        let y: Vec<f64> = (0..self.n)
+            .map(|i| {
+                let c = self.quartic(i);
+                c[..4].iter().rev().fold(c[4], |p, &ck| theta.mul_add(p, ck))
+            })
+            .collect();
         let mut s = self.layout.read(&y, temperature);
         if let Some(x) = self.pinned {
             (s.x, s.v) = (x, 0.0);
@@ -162,24 +182,13 @@ impl Segment {
     /// [`clamp_column`] holds a column within the stroke.
     pub fn append_to(&self, columns: &mut [Vec<f64>]) {
         let n = self.instants.len();
-        // θ_j = (t_{k0+j} − t_prev)/h = a + j·b
-        let (a, b) = if self.h > 0.0 {
-            ((self.instants.start as f64 * self.interval - self.t_prev) / self.h, self.interval / self.h)
-        } else {
-            (0.0, 0.0)
-        };
+        let (a, b) = self.theta_line();
         for (i, column) in columns.iter_mut().enumerate().take(self.n) {
             debug_assert_eq!(column.len(), self.instants.start);
             match (i, self.pinned) {
                 (0, Some(x)) => column.resize(column.len() + n, x),
                 (1, Some(_)) => column.resize(column.len() + n, 0.0),
-                _ => {
-                    // The interpolant as a quartic in θ, evaluated by Horner's rule:
-                    // (1−θ)y0 + θ[y1 + (1−θ)(q1 + θq2 + θ²q3)]
-                    //   = y0 + θ(y1 − y0 + q1) + θ²(q2 − q1) + θ³(q3 − q2) − θ⁴q3
-                    let (y0, y1, q1, q2, q3) = (self.y0[i], self.y1[i], self.q1[i], self.q2[i], self.q3[i]);
-                    append_quartic(column, n, a, b, [y0, y1 - y0 + q1, q2 - q1, q3 - q2, -q3]);
-                }
+                _ => append_quartic(column, n, a, b, self.quartic(i)),
             }
         }
     }
@@ -354,6 +363,40 @@ mod tests {
         assert_eq!(times.len(), 7001);
         for (k, &t) in times.iter().enumerate() {
             assert_eq!(t, grid.time(k), "instant {k}");
+        }
+    }
+
+    #[test]
+    fn a_segments_states_are_its_appended_samples() {
+        // One step of three states' interpolant (q3 ≠ 0, as Rodas5P's) with 37 instants in it.
+        let dense = DenseStep::<4> {
+            t_prev: 0.01234,
+            h: 3.7e-3,
+            y_prev: [0.05, 1.2, 3.1e5, 5.9e5],
+            y: [0.0545, 1.25, 3.3e5, 5.7e5],
+            q1: [1e-4, -2e-2, 3e3, -1.5e3],
+            q2: [-3e-5, 1e-2, -7e2, 4e2],
+            q3: [2e-6, -1e-3, 50.0, -20.0],
+        };
+        let layout = Layout { temperatures: false, spool: false, tubes: false, bristle: false };
+        let first = (dense.t_prev / 1e-4).ceil() as usize;
+        let segment = Segment::new(first..first + 37, 1e-4, &dense, None, layout);
+        let mut columns: Vec<Vec<f64>> = (0..4).map(|_| vec![0.0; first]).collect();
+        segment.append_to(&mut columns);
+        #[cfg(target_arch = "x86_64")]
+        let fused = std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma");
+        #[cfg(not(target_arch = "x86_64"))]
+        let fused = false;
+        for k in segment.instants.clone() {
+            let s = segment.state(k, 293.15);
+            for (i, value) in [s.x, s.v, s.p1, s.p2].into_iter().enumerate() {
+                let sample = columns[i][k];
+                if fused {
+                    assert_eq!(value, sample, "instant {k}, state {i}");
+                } else {
+                    assert!((value - sample).abs() <= 1e-15 * sample.abs(), "instant {k}, state {i}");
+                }
+            }
         }
     }
 
