@@ -125,8 +125,8 @@ impl Segment {
         false
     }
 
-    /// θ_j = a + j·b of the segment's instants t_{k0+j} = (k0 + j)·Δ on its step, (a, b) =
-    /// ((k0·Δ − t_prev)/h, Δ/h); (0, 0) on an empty step.
+    /// θ_j = (t_{k0+j} − t_prev)/h = a + j·b of the segment's instants on its step: (a, b) =
+    /// ((k0·Δ − t_prev)/h, Δ/h), and (0, 0) on an empty step.
     #[inline]
     fn theta_line(&self) -> (f64, f64) {
         if self.h > 0.0 {
@@ -136,24 +136,35 @@ impl Segment {
         }
     }
 
-    /// Component `i` of the interpolant (1−θ)y0 + θ[y1 + (1−θ)(q1 + θq2 + θ²q3)] as the quartic
-    /// y0 + θ(y1 − y0 + q1) + θ²(q2 − q1) + θ³(q3 − q2) − θ⁴q3, lowest power first.
+    /// Component `i` of the interpolant at the segment's instants as a polynomial in their
+    /// index j = k − k0, lowest power first ([`shifted`] onto the θ line (a, b) =
+    /// [`Segment::theta_line`]): the quartic in θ
+    ///
+    /// ```text
+    /// (1−θ)y0 + θ[y1 + (1−θ)(q1 + θq2 + θ²q3)] = y0 + θ(y1 − y0 + q1) + θ²(q2 − q1) + θ³(q3 − q2) − θ⁴q3,
+    /// ```
+    ///
+    /// a cubic where q3 = 0 (RODAS4), with a 0 for its fifth coefficient.
     #[inline]
-    fn quartic(&self, i: usize) -> [f64; 5] {
+    fn in_index(&self, i: usize, (a, b): (f64, f64)) -> [f64; 5] {
         let (y0, y1, q1, q2, q3) = (self.y0[i], self.y1[i], self.q1[i], self.q2[i], self.q3[i]);
-        [y0, y1 - y0 + q1, q2 - q1, q3 - q2, -q3]
+        if q3 == 0.0 {
+            let [d0, d1, d2, d3] = shifted_cubic([y0, y1 - y0 + q1, q2 - q1, -q2], a, b);
+            [d0, d1, d2, d3, 0.0]
+        } else {
+            shifted([y0, y1 - y0 + q1, q2 - q1, q3 - q2, -q3], a, b)
+        }
     }
 
     /// The state at instant k; `temperature` fills T1, T2 when the segment has none. The same
     /// numbers as [`Segment::append_to`] appends where the processor has fused multiply-add
-    /// (θ and Horner's rule fused), else equal to rounding.
+    /// (Horner's rule fused), else equal to rounding.
     pub fn state(&self, k: usize, temperature: f64) -> State {
-        let (a, b) = self.theta_line();
-        let theta = (k as f64 - self.instants.start as f64).mul_add(b, a);
+        let (line, j) = (self.theta_line(), k as f64 - self.instants.start as f64);
         let y: Vec<f64> = (0..self.n)
             .map(|i| {
-                let c = self.quartic(i);
-                c[..4].iter().rev().fold(c[4], |p, &ck| theta.mul_add(p, ck))
+                let d = self.in_index(i, line);
+                d[..4].iter().rev().fold(d[4], |p, &dk| j.mul_add(p, dk))
             })
             .collect();
         let mut s = self.layout.read(&y, temperature);
@@ -181,17 +192,57 @@ impl Segment {
     /// which next to a release or an impact can lie past the stop by its error (about 1e-11 m):
     /// [`clamp_column`] holds a column within the stroke.
     pub fn append_to(&self, columns: &mut [Vec<f64>]) {
-        let n = self.instants.len();
-        let (a, b) = self.theta_line();
+        let (n, line) = (self.instants.len(), self.theta_line());
         for (i, column) in columns.iter_mut().enumerate().take(self.n) {
             debug_assert_eq!(column.len(), self.instants.start);
             match (i, self.pinned) {
                 (0, Some(x)) => column.resize(column.len() + n, x),
                 (1, Some(_)) => column.resize(column.len() + n, 0.0),
-                _ => append_quartic(column, n, a, b, self.quartic(i)),
+                _ => {
+                    let d = self.in_index(i, line);
+                    if d[4] == 0.0 {
+                        append_polynomial(column, n, [d[0], d[1], d[2], d[3]]);
+                    } else {
+                        append_polynomial(column, n, d);
+                    }
+                }
             }
         }
     }
+}
+
+/// [`shifted`] for a cubic, written out: p(a), p'(a)·b, p''(a)/2·b², p'''(a)/6·b³, whose chains
+/// of dependent operations are half as long as those of the synthetic division (this runs for
+/// every state of every step).
+#[inline]
+fn shifted_cubic([c0, c1, c2, c3]: [f64; 4], a: f64, b: f64) -> [f64; 4] {
+    let b2 = b * b;
+    [
+        c0 + a * (c1 + a * (c2 + a * c3)),
+        b * (c1 + a * (2.0 * c2 + 3.0 * a * c3)),
+        b2 * (c2 + 3.0 * a * c3),
+        b2 * b * c3,
+    ]
+}
+
+/// The coefficients of p(a + b·j) in powers of j, for p with coefficients `c` (lowest power
+/// first): a Taylor shift by a (repeated synthetic division, Horner's), then the powers of b.
+/// With a, b·j in [0, 1], as on a step's instants, every term stays within the size of the
+/// coefficients and the rounding within a few ulps of the largest.
+#[inline]
+fn shifted<const D: usize>(c: [f64; D], a: f64, b: f64) -> [f64; D] {
+    let mut e = c;
+    for i in 0..D.saturating_sub(1) {
+        for k in (i..D - 1).rev() {
+            e[k] += a * e[k + 1];
+        }
+    }
+    let mut power = 1.0;
+    for ek in &mut e {
+        *ek *= power;
+        power *= b;
+    }
+    e
 }
 
 /// k·Δ for k = 0 … n − 1 (one multiplication each: the same numbers in every lane width).
@@ -275,80 +326,80 @@ fn clamp_column_avx2(x: &mut [f64], stroke: f64) {
     }
 }
 
-/// Appends c0 + θ·(c1 + θ·(c2 + θ·(c3 + θ·c4))) at θ_j = a + j·b, j = 0 … n − 1, to `column`.
+/// Appends d0 + j·(d1 + j·(d2 + …)) (coefficients `d`, lowest power first; Horner's rule) for
+/// j = 0 … n − 1 to `column`: a step's dense output at its output instants
+/// ([`Segment::append_to`]), a cubic in j for RODAS4 (three multiply-adds per value), a
+/// quartic for Rodas5P.
 ///
-/// This fills most of a run's output and is written so that it vectorises: the index is an
-/// i32 (packed i32 → f64 conversion exists on every x86-64, unlike i64 or u64; one step
-/// holds far fewer than 2³¹ output instants). On x86-64 processors with AVX2 and fused
-/// multiply-add it runs as [`append_quartic_avx2`], four lanes with each `x·y + z` fused
-/// (one rounding instead of two; eight AVX-512 lanes measured slower, and the compiled
-/// generic kernel's scalar remainder cost about as much as its vector loop on a step's few
-/// dozen instants); elsewhere each is a multiply then an add.
+/// This fills most of a run's output and is written so that it vectorises. On x86-64
+/// processors with AVX2 and fused multiply-add it runs as [`append_polynomial_avx2`], four
+/// lanes with each `x·y + z` fused (one rounding instead of two; eight AVX-512 lanes measured
+/// slower, and the compiled generic kernel's scalar remainder cost about as much as its vector
+/// loop on a step's few dozen instants); elsewhere each is a multiply then an add.
 #[inline]
-fn append_quartic(column: &mut Vec<f64>, n: usize, a: f64, b: f64, c: [f64; 5]) {
-    let n = i32::try_from(n).expect("fewer than 2^31 output instants in one step");
+fn append_polynomial<const D: usize>(column: &mut Vec<f64>, n: usize, d: [f64; D]) {
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
         // SAFETY: the processor supports AVX2 and FMA, checked just above.
-        unsafe { append_quartic_avx2(column, n, a, b, c) };
+        unsafe { append_polynomial_avx2(column, n, d) };
         return;
     }
-    append_quartic_lanes(column, n, a, b, c, |x, y, z| x * y + z);
+    append_polynomial_lanes(column, n, d, |x, y, z| x * y + z);
 }
 
-/// Values per group of [`append_quartic_avx2`], the lanes of one AVX2 register: a column it
-/// appends to may receive up to `GROUP − 1` values past its end (in its spare capacity), so
-/// a column sized beforehand holds `GROUP − 1` more than its instants.
+/// Values per group of [`append_polynomial_avx2`], the lanes of one AVX2 register: a column
+/// it appends to may receive up to `GROUP − 1` values past its end (in its spare capacity),
+/// so a column sized beforehand holds `GROUP − 1` more than its instants.
 pub(crate) const GROUP: usize = 4;
 
-/// [`append_quartic_lanes`] with `f64::mul_add`, written out in AVX2 intrinsics: whole groups
-/// of four values, the last group's surplus written past the column's end (into its spare
-/// capacity, never made part of it), so that a step's few dozen instants need no scalar
-/// remainder loop. θ_j = j·b + a fused, with j counted in f64 (exact below 2⁵³): the same
-/// numbers as the generic kernel with `f64::mul_add`.
+/// [`append_polynomial_lanes`] with `f64::mul_add`, written out in AVX2 intrinsics: whole
+/// groups of four values, the last group's surplus written past the column's end (into its
+/// spare capacity, never made part of it), so that a step's few dozen instants need no scalar
+/// remainder loop. j is counted in f64 (exact below 2⁵³): the same numbers as the generic
+/// kernel with `f64::mul_add`.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-fn append_quartic_avx2(column: &mut Vec<f64>, n: i32, a: f64, b: f64, c: [f64; 5]) {
+fn append_polynomial_avx2<const D: usize>(column: &mut Vec<f64>, n: usize, d: [f64; D]) {
     use std::arch::x86_64::{
         _mm256_add_pd, _mm256_fmadd_pd, _mm256_set_pd, _mm256_set1_pd, _mm256_storeu_pd,
     };
-    let (len, count) = (column.len(), n.max(0) as usize);
-    let groups = count.div_ceil(GROUP);
+    let len = column.len();
+    let groups = n.div_ceil(GROUP);
     column.reserve(GROUP * groups);
-    let (a, b, step) = (_mm256_set1_pd(a), _mm256_set1_pd(b), _mm256_set1_pd(GROUP as f64));
-    let c = c.map(|x| _mm256_set1_pd(x));
+    let step = _mm256_set1_pd(GROUP as f64);
+    let d = d.map(|x| _mm256_set1_pd(x));
     // The indices of the first group, j = 0 … GROUP − 1 (highest lane first).
     let mut j = _mm256_set_pd(3.0, 2.0, 1.0, 0.0);
     // SAFETY: `reserve` made room for GROUP·groups values after the first `len`; exactly
-    // those are written, and only the first `count` ≤ GROUP·groups become part of the column.
+    // those are written, and only the first n ≤ GROUP·groups become part of the column.
     unsafe {
         let end = column.as_mut_ptr().add(len);
         for g in 0..groups {
-            let th = _mm256_fmadd_pd(j, b, a);
-            let p = _mm256_fmadd_pd(th, c[4], c[3]);
-            let p = _mm256_fmadd_pd(th, p, c[2]);
-            let p = _mm256_fmadd_pd(th, p, c[1]);
-            let p = _mm256_fmadd_pd(th, p, c[0]);
+            let mut p = d[D - 1];
+            for k in (0..D - 1).rev() {
+                p = _mm256_fmadd_pd(j, p, d[k]);
+            }
             _mm256_storeu_pd(end.add(GROUP * g), p);
             j = _mm256_add_pd(j, step);
         }
-        column.set_len(len + count);
+        column.set_len(len + n);
     }
 }
 
-/// The kernel, with `madd(x, y, z)` = x·y + z fused or not.
+/// The kernel, with `madd(x, y, z)` = x·y + z fused or not; j counted in f64, as by the AVX2
+/// kernel.
 #[inline(always)]
-fn append_quartic_lanes(
+fn append_polynomial_lanes<const D: usize>(
     column: &mut Vec<f64>,
-    n: i32,
-    a: f64,
-    b: f64,
-    c: [f64; 5],
+    n: usize,
+    d: [f64; D],
     madd: impl Fn(f64, f64, f64) -> f64,
 ) {
-    column.extend((0..n).map(|j| {
-        let th = madd(f64::from(j), b, a);
-        madd(th, madd(th, madd(th, madd(th, c[4], c[3]), c[2]), c[1]), c[0])
+    let mut j = 0.0;
+    column.extend((0..n).map(|_| {
+        let value = d[..D - 1].iter().rev().fold(d[D - 1], |p, &dk| madd(j, p, dk));
+        j += 1.0;
+        value
     }));
 }
 
@@ -368,33 +419,37 @@ mod tests {
 
     #[test]
     fn a_segments_states_are_its_appended_samples() {
-        // One step of three states' interpolant (q3 ≠ 0, as Rodas5P's) with 37 instants in it.
-        let dense = DenseStep::<4> {
-            t_prev: 0.01234,
-            h: 3.7e-3,
-            y_prev: [0.05, 1.2, 3.1e5, 5.9e5],
-            y: [0.0545, 1.25, 3.3e5, 5.7e5],
-            q1: [1e-4, -2e-2, 3e3, -1.5e3],
-            q2: [-3e-5, 1e-2, -7e2, 4e2],
-            q3: [2e-6, -1e-3, 50.0, -20.0],
-        };
-        let layout = Layout { temperatures: false, spool: false, tubes: false, bristle: false };
-        let first = (dense.t_prev / 1e-4).ceil() as usize;
-        let segment = Segment::new(first..first + 37, 1e-4, &dense, None, layout);
-        let mut columns: Vec<Vec<f64>> = (0..4).map(|_| vec![0.0; first]).collect();
-        segment.append_to(&mut columns);
-        #[cfg(target_arch = "x86_64")]
-        let fused = std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma");
-        #[cfg(not(target_arch = "x86_64"))]
-        let fused = false;
-        for k in segment.instants.clone() {
-            let s = segment.state(k, 293.15);
-            for (i, value) in [s.x, s.v, s.p1, s.p2].into_iter().enumerate() {
-                let sample = columns[i][k];
-                if fused {
-                    assert_eq!(value, sample, "instant {k}, state {i}");
-                } else {
-                    assert!((value - sample).abs() <= 1e-15 * sample.abs(), "instant {k}, state {i}");
+        // One step's interpolant of four states with 37 instants in it: q3 ≠ 0 (Rodas5P's),
+        // and q3 = 0 (RODAS4's, appended as a cubic).
+        for q3 in [[2e-6, -1e-3, 50.0, -20.0], [0.0; 4]] {
+            let dense = DenseStep::<4> {
+                t_prev: 0.01234,
+                h: 3.7e-3,
+                y_prev: [0.05, 1.2, 3.1e5, 5.9e5],
+                y: [0.0545, 1.25, 3.3e5, 5.7e5],
+                q1: [1e-4, -2e-2, 3e3, -1.5e3],
+                q2: [-3e-5, 1e-2, -7e2, 4e2],
+                q3,
+            };
+            let layout = Layout { temperatures: false, spool: false, tubes: false, bristle: false };
+            let first = (dense.t_prev / 1e-4).ceil() as usize;
+            let segment = Segment::new(first..first + 37, 1e-4, &dense, None, layout);
+            let mut columns: Vec<Vec<f64>> = (0..4).map(|_| vec![0.0; first]).collect();
+            segment.append_to(&mut columns);
+            #[cfg(target_arch = "x86_64")]
+            let fused =
+                std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma");
+            #[cfg(not(target_arch = "x86_64"))]
+            let fused = false;
+            for k in segment.instants.clone() {
+                let s = segment.state(k, 293.15);
+                for (i, value) in [s.x, s.v, s.p1, s.p2].into_iter().enumerate() {
+                    let sample = columns[i][k];
+                    if fused {
+                        assert_eq!(value, sample, "instant {k}, state {i}");
+                    } else {
+                        assert!((value - sample).abs() <= 1e-15 * sample.abs(), "instant {k}, state {i}");
+                    }
                 }
             }
         }
@@ -426,30 +481,65 @@ mod tests {
         }
     }
 
-    /// c0 + θ·(c1 + θ·(c2 + θ·(c3 + θ·c4))), each product and sum rounded on its own.
-    fn horner(c: [f64; 5], th: f64) -> f64 {
-        c[0] + th * (c[1] + th * (c[2] + th * (c[3] + th * c[4])))
+    /// c0 + x·(c1 + x·(c2 + …)), each product and sum rounded on its own.
+    fn horner(c: &[f64], x: f64) -> f64 {
+        c.iter().rev().fold(0.0, |p, &ck| ck + x * p)
     }
 
     #[test]
-    fn the_quartic_kernels_evaluate_the_polynomial() {
-        // Whichever kernel this processor takes, and both formulas, against Horner's rule.
-        let c = [1.5e5, -2.0e3, 3.7e2, -1.1e1, 2.3];
-        let (mut taken, mut fused, mut plain) = (Vec::new(), Vec::new(), Vec::new());
-        append_quartic(&mut taken, 1001, 0.013, 9.87e-4, c);
-        append_quartic_lanes(&mut fused, 1001, 0.013, 9.87e-4, c, f64::mul_add);
-        append_quartic_lanes(&mut plain, 1001, 0.013, 9.87e-4, c, |x, y, z| x * y + z);
-        assert_eq!(taken.len(), 1001);
-        for j in 0..1001 {
-            let th = 0.013 + j as f64 * 9.87e-4;
-            let want = horner(c, th);
-            assert_eq!(plain[j], want, "θ_{j}, multiply then add");
-            assert!((fused[j] - want).abs() <= 1e-15 * want.abs(), "θ_{j}, fused: {} vs {want}", fused[j]);
-            assert!(taken[j] == fused[j] || taken[j] == plain[j], "θ_{j}: {} is neither formula", taken[j]);
+    fn the_polynomial_kernels_evaluate_the_polynomial() {
+        // Whichever kernel this processor takes, and both formulas, against Horner's rule: a
+        // quartic and a cubic in the index j.
+        fn check<const D: usize>(d: [f64; D]) {
+            let (mut taken, mut fused, mut plain) = (Vec::new(), Vec::new(), Vec::new());
+            append_polynomial(&mut taken, 1001, d);
+            append_polynomial_lanes(&mut fused, 1001, d, f64::mul_add);
+            append_polynomial_lanes(&mut plain, 1001, d, |x, y, z| x * y + z);
+            assert_eq!(taken.len(), 1001);
+            for j in 0..1001 {
+                let want = horner(&d, j as f64);
+                assert_eq!(plain[j], want, "degree {}, j = {j}, multiply then add", D - 1);
+                assert!(
+                    (fused[j] - want).abs() <= 1e-15 * want.abs(),
+                    "j = {j}, fused: {} vs {want}",
+                    fused[j]
+                );
+                assert!(
+                    taken[j] == fused[j] || taken[j] == plain[j],
+                    "j = {j}: {} is neither formula",
+                    taken[j]
+                );
+            }
+            #[cfg(target_arch = "x86_64")]
+            if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
+                assert_eq!(taken, fused, "AVX2 + FMA kernel, degree {}", D - 1);
+            }
         }
-        #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
-            assert_eq!(taken, fused, "AVX2 + FMA kernel");
+        check([1.5e5, -2.0e3 / 1e3, 3.7e2 / 1e6, -1.1e1 / 1e9, 2.3 / 1e12]);
+        check([1.5e5, -2.0e3 / 1e3, 3.7e2 / 1e6, -1.1e1 / 1e9]);
+    }
+
+    #[test]
+    fn shifted_coefficients_are_the_polynomial_in_the_index() {
+        // p(θ) at θ = a + b·j against its coefficients in j, for a quartic and a cubic (the
+        // interpolants of Rodas5P and RODAS4), on the θ range of a step's instants.
+        let c = [3.1e5, 2.0e4, -1.3e4, 4.1e3, -7.5e2];
+        for (a, b, n) in [(0.0, 0.025, 41), (0.0137, 9.87e-4, 1001), (0.5, 0.5, 2), (0.93, 0.0, 1)] {
+            for degree in [3, 4] {
+                let c: Vec<f64> = c[..=degree].to_vec();
+                let cubic = [c[0], c[1], c[2], c[3]];
+                let candidates: Vec<Vec<f64>> = if degree == 4 {
+                    vec![shifted([c[0], c[1], c[2], c[3], c[4]], a, b).to_vec()]
+                } else {
+                    vec![shifted(cubic, a, b).to_vec(), shifted_cubic(cubic, a, b).to_vec()]
+                };
+                for d in candidates {
+                    for j in 0..n {
+                        let (want, got) = (horner(&c, a + b * j as f64), horner(&d, j as f64));
+                        assert!((got - want).abs() <= 1e-15 * 3.1e5, "a {a}, b {b}, j {j}: {got} vs {want}");
+                    }
+                }
+            }
         }
     }
 
@@ -457,21 +547,20 @@ mod tests {
     fn short_runs_append_exactly_their_values_after_the_column() {
         // A step's instants rarely fill whole groups of lanes: every count from 0 to 9, onto
         // a column that already holds values and has no spare capacity.
-        let c = [2.0, -1.0, 0.5, 0.25, -0.125];
+        let d = [2.0, -1.0, 0.5, 0.25, -0.125];
         for n in 0..10 {
             let mut column = vec![7.0, 8.0, 9.0];
             column.shrink_to_fit();
-            append_quartic(&mut column, n, 0.1, 0.3, c);
+            append_polynomial(&mut column, n, d);
             let mut fused = vec![7.0, 8.0, 9.0];
-            append_quartic_lanes(&mut fused, n as i32, 0.1, 0.3, c, f64::mul_add);
+            append_polynomial_lanes(&mut fused, n, d, f64::mul_add);
             assert_eq!(column.len(), 3 + n, "{n} values");
             assert_eq!(column[..3], [7.0, 8.0, 9.0], "{n} values: the column's own untouched");
             for j in 0..n {
-                let th = 0.1 + 0.3 * j as f64;
-                let want = horner(c, th);
+                let want = horner(&d, j as f64);
                 assert!(
-                    (column[3 + j] - want).abs() <= 1e-15,
-                    "{n} values, θ_{j}: {} vs {want}",
+                    (column[3 + j] - want).abs() <= 1e-12,
+                    "{n} values, j = {j}: {} vs {want}",
                     column[3 + j]
                 );
             }
