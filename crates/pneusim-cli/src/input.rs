@@ -5,6 +5,7 @@ use std::fmt;
 use std::path::{Path, PathBuf};
 
 use pneusim_core::error::Error as CoreError;
+use pneusim_core::model::{Actuator, TimeScales};
 use pneusim_core::params::Scenario;
 use pneusim_core::run::{RefinementCause, RunOutput, run};
 use pneusim_scenario::ScenarioError;
@@ -23,8 +24,8 @@ pub struct Input {
 pub enum Failure {
     /// One or more files could not be read or are invalid (exit 2).
     BadInput(Vec<(PathBuf, InputProblem)>),
-    /// A simulation failed (exit 1).
-    Simulation { name: String, error: CoreError },
+    /// A simulation failed (exit 1); with the actuator's fastest time scales for the hint.
+    Simulation { name: String, error: CoreError, scales: Option<TimeScales> },
     /// Writing an output failed (exit 1).
     Io { path: PathBuf, error: std::io::Error },
     /// Drawing a figure failed (exit 1).
@@ -55,6 +56,15 @@ impl Failure {
             Failure::BadInput(_) => 2,
             _ => 1,
         }
+    }
+}
+
+impl Failure {
+    /// A failed run of `scenario` (named `name` in the message).
+    pub fn simulation(name: String, error: CoreError, scenario: &Scenario) -> Failure {
+        // Only a valid scenario (a run failed, so it was) builds an actuator.
+        let scales = scenario.validate().is_ok().then(|| Actuator::new(&scenario.params).time_scales());
+        Failure::Simulation { name, error, scales }
     }
 }
 
@@ -89,11 +99,22 @@ impl fmt::Display for Failure {
                 }
                 writeln!(f, "nothing was written")
             }
-            Failure::Simulation { name, error } => {
+            Failure::Simulation { name, error, scales } => {
                 writeln!(f, "error: scenario {name}: {error}")?;
+                if let Some(t) = scales {
+                    // What sets the smallest steps a run has to take: keys to look at first.
+                    writeln!(
+                        f,
+                        "hint: this actuator's fastest time scales are an air-spring period of {:.2e} s at \
+                         the stops (load.mass, cylinder.bore, cylinder.dead_volume_1/_2, supply.pressure) and \
+                         a dead-volume fill time of {:.2e} s (cylinder.dead_volume_1/_2, valve.max_area); \
+                         far below a millisecond, they make the equations very stiff",
+                        t.air_spring_period, t.fill_time
+                    )?;
+                }
                 writeln!(
                     f,
-                    "hint: a tighter simulation.rtol or a larger dead volume may help; nothing was written"
+                    "hint: a tighter simulation.rtol, a larger mass or dead volume may help; nothing was written"
                 )
             }
             Failure::Io { path, error } => writeln!(f, "error: cannot write {}: {error}", path.display()),
@@ -155,7 +176,7 @@ pub fn run_all(inputs: &[Input]) -> Result<Vec<RunOutput>, Failure> {
     for (i, inp) in inputs.iter().enumerate() {
         let start = std::time::Instant::now();
         let r = run(&inp.scenario)
-            .map_err(|error| Failure::Simulation { name: inp.scenario.name.clone(), error })?;
+            .map_err(|error| Failure::simulation(inp.scenario.name.clone(), error, &inp.scenario))?;
         eprintln!(
             "[{}/{n}] {}: {} samples, {} steps ({} rejected, {} rhs evaluations), {:.1} ms",
             i + 1,

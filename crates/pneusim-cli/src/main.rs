@@ -206,7 +206,7 @@ fn level_comparisons(
                     s.params.thermodynamics.model = model;
                     pneusim_core::run::run(&s)
                         .map(|r| (name, r.trace))
-                        .map_err(|error| Failure::Simulation { name: format!("{} ({name})", s.name), error })
+                        .map_err(|error| Failure::simulation(format!("{} ({name})", s.name), error, &s))
                 })
                 .collect()
         })
@@ -230,7 +230,7 @@ fn cmd_bench(files: &[PathBuf], runs: usize, seconds: f64) -> Result<(), Failure
     let inputs = if files.is_empty() { input::presets()? } else { input::read_files(files)? };
     for inp in &inputs {
         let r = pneusim_core::bench::time_scenario(&inp.scenario, runs.max(1), seconds)
-            .map_err(|e| Failure::Simulation { name: inp.scenario.name.clone(), error: e })?;
+            .map_err(|e| Failure::simulation(inp.scenario.name.clone(), e, &inp.scenario))?;
         // `<name>  <median> us/run` on standard output, the counts on standard error: beside
         // it on a terminal, on a line of their own when the output goes elsewhere.
         let line = format!("{:<24} {:>10.1} us/run", inp.scenario.name, r.median_us);

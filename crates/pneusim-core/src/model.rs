@@ -120,6 +120,19 @@ impl ChamberInflows {
     }
 }
 
+/// The fastest time scales of an actuator ([`Actuator::time_scales`]): what makes its equations
+/// stiff, and what a failed run with absurd but allowed parameters (a mass of micrograms, a dead
+/// volume of a fraction of a mm³) can be traced to.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TimeScales {
+    /// Period 2π/ω of the piston on the air in its chambers, at the stop where it is shortest,
+    /// both chambers at supply pressure: ω² = (A1²/V1 + A2²/V2)·ps/M [s].
+    pub air_spring_period: f64,
+    /// Time the fully open valve takes to fill the smaller dead volume from exhaust to supply
+    /// pressure at its largest (choked) flow [s].
+    pub fill_time: f64,
+}
+
 /// The actuator's equations, with every constant they need precomputed from
 /// [`ActuatorParams`].
 #[derive(Debug, Clone, PartialEq)]
@@ -233,6 +246,29 @@ impl Actuator {
     pub fn volumes(&self, x: f64) -> (f64, f64) {
         let c = &self.params.cylinder;
         (c.dead_volume_1 + self.area_1 * x, c.dead_volume_2 + self.area_2 * (c.stroke - x))
+    }
+
+    /// The two fastest time scales of the actuator, for a hint when a run fails
+    /// ([`TimeScales`]).
+    pub fn time_scales(&self) -> TimeScales {
+        let p = &self.params;
+        let (ps, pa) = (p.sources.supply_pressure, p.sources.exhaust_pressure);
+        let (ps, pa) = (ps.max(pa), ps.min(pa));
+        let c = &p.cylinder;
+        // Stiffest at a stop: ω² = (A1²·ps/V1 + A2²·ps/V2)/M (MODEL.md §12) at x = 0 and x = L.
+        let omega2 = |x: f64| {
+            let (v1, v2) = self.volumes(x);
+            (self.area_1 * self.area_1 * ps / v1 + self.area_2 * self.area_2 * ps / v2) / p.load.mass
+        };
+        let omega = omega2(0.0).max(omega2(c.stroke)).sqrt();
+        // The smaller dead volume filled from pa to ps by the fully open valve at its
+        // largest (choked) flow: dp/dt = R·T·q/V.
+        let q = self.flow.mass_flow(ps, pa, 1.0, p.gas.temperature);
+        let dead = c.dead_volume_1.min(c.dead_volume_2);
+        TimeScales {
+            air_spring_period: std::f64::consts::TAU / omega,
+            fill_time: dead * (ps - pa) / (self.rt * q),
+        }
     }
 
     /// Air masses m_i = p_i·V_i/(R·T) in the chambers [kg].
@@ -738,5 +774,35 @@ impl Actuator {
             bristle: self.params.load.static_friction.max(self.params.load.coulomb_friction).max(1e-3)
                 / self.params.load.bristle_stiffness,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn time_scales_of_the_papers_actuator() {
+        // MODEL.md §9 defaults: bore 25 mm, stroke 0.3 m, 5 cm³ dead volumes, 2 kg, 6 bar into
+        // 1 bar, 10 mm² at Cq = 0.7, air at 293.15 K.
+        let params = crate::params::Scenario::default().params;
+        let t = Actuator::new(&params).time_scales();
+        let area = std::f64::consts::PI / 4.0 * 0.025 * 0.025;
+        let (v1, v2) = (5e-6, 5e-6 + area * 0.3);
+        let omega = (area * area * 6e5 * (1.0 / v1 + 1.0 / v2) / 2.0).sqrt();
+        assert!((t.air_spring_period - std::f64::consts::TAU / omega).abs() < 1e-12, "{t:?}");
+        assert!((t.air_spring_period - 0.0515).abs() < 5e-4, "about 52 ms: {t:?}");
+        let (gamma, r, temp): (f64, f64, f64) = (1.4, 287.05, 293.15);
+        let c1 = (gamma / r * (2.0 / (gamma + 1.0)).powf((gamma + 1.0) / (gamma - 1.0))).sqrt();
+        let choked = 0.7 * 1e-5 * 6e5 * c1 / temp.sqrt();
+        assert!((t.fill_time - 5e-6 * 5e5 / (r * temp * choked)).abs() < 1e-12 * t.fill_time, "{t:?}");
+
+        // A quarter of the mass halves the period; a tenth of the valve area fills ten times slower.
+        let mut light = params;
+        light.load.mass = 0.5;
+        light.valve.max_area = 1e-6;
+        let l = Actuator::new(&light).time_scales();
+        assert!((l.air_spring_period / t.air_spring_period - 0.5).abs() < 1e-12);
+        assert!((l.fill_time / t.fill_time - 10.0).abs() < 1e-9);
     }
 }
