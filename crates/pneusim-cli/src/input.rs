@@ -57,12 +57,10 @@ impl Failure {
             _ => 1,
         }
     }
-}
 
-impl Failure {
     /// A failed run of `scenario` (named `name` in the message).
     pub fn simulation(name: String, error: CoreError, scenario: &Scenario) -> Failure {
-        // Only a valid scenario (a run failed, so it was) builds an actuator.
+        // A run also fails on invalid parameters, and only valid ones build an actuator.
         let scales = scenario.validate().is_ok().then(|| Actuator::new(&scenario.params).time_scales());
         Failure::Simulation { name, error, scales }
     }
