@@ -901,6 +901,16 @@ def output_times(sc: Scenario) -> np.ndarray:
     return np.arange(n + 1) * dt
 
 
+def timing_options(method: str | None = None, rtol: float | None = None,
+                   atol_scale: float | None = None, max_step: float = np.inf,
+                   atol_abs: float | None = None) -> dict:
+    """Keyword arguments of `run` for a timed run (`--time`, `speed_ratio.py`): the baseline
+    solve_ivp(LSODA, rtol=1e-6) unless `method` or `rtol` say otherwise; atol is the scaled
+    vector unless `atol_abs` is given."""
+    return dict(method=method or "LSODA", rtol=rtol if rtol is not None else 1e-6,
+                atol_scale=atol_scale, max_step=max_step, atol_abs=atol_abs)
+
+
 def run(sc: Scenario, **kw) -> tuple[np.ndarray, Result]:
     """Simulate and return (table with columns t,x,v,p1,p2,force[,T1,T2], result)."""
     res = simulate(sc, **kw)
@@ -972,8 +982,8 @@ def main(argv=None) -> int:
     method = a.method or "LSODA"
 
     if a.time is not None:
-        rtol = a.rtol if a.rtol is not None else 1e-6
-        kw = dict(method=method, rtol=rtol, atol_scale=a.atol_scale, max_step=a.max_step, atol_abs=a.atol)
+        kw = timing_options(a.method, a.rtol, a.atol_scale, a.max_step, a.atol)
+        rtol = kw["rtol"]
         ts = []
         for _ in range(max(1, a.time)):
             t0 = time.perf_counter()

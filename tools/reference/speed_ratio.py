@@ -15,7 +15,6 @@ Without `--atol` SciPy gets the scaled atol of `pneusim_ref.py --time` (1e-6 × 
 """
 
 import argparse
-import os
 import statistics
 import subprocess
 import sys
@@ -53,7 +52,7 @@ def main():
         sys.exit(f"error: {a.pneusim} not found; build it with `cargo build --release`")
     if a.pairs < 1:
         sys.exit(f"error: --pairs {a.pairs}: at least 1")
-    kw = dict(method="LSODA", rtol=1e-6, atol_scale=None, max_step=float("inf"), atol_abs=a.atol)
+    kw = ref.timing_options(atol_abs=a.atol)
     atol = f"atol={a.atol:g}" if a.atol is not None else "scaled atol"
     print(f"# SciPy LSODA rtol=1e-6, {atol}; {a.pairs} pairs per preset")
     print(f"{'preset':18s} {'pneusim us':>10s} {'p10':>7s} {'SciPy ms':>9s} {'p10':>7s} {'ratio':>6s}")
