@@ -55,11 +55,19 @@ impl OutputGrid {
         let start = self.next;
         // The first instant after t1: floor(t1/Δ) + 1, corrected for rounding of k·Δ.
         let mut end = ((t1 / self.interval).floor() as usize).saturating_add(1).min(self.last + 1).max(start);
-        while end > start && self.time(end - 1) > t1 {
+        // The rounding of t1/Δ and of k·Δ puts that at most one instant off. One test each way
+        // before a loop: a bare loop is compiled to a vectorised search that scans dozens of
+        // instants (and converts each to f64) on every step to move by one at most.
+        if end > start && self.time(end - 1) > t1 {
             end -= 1;
-        }
-        while end <= self.last && self.time(end) <= t1 {
+            while end > start && self.time(end - 1) > t1 {
+                end -= 1;
+            }
+        } else if end <= self.last && self.time(end) <= t1 {
             end += 1;
+            while end <= self.last && self.time(end) <= t1 {
+                end += 1;
+            }
         }
         self.next = end;
         start..end
@@ -196,8 +204,8 @@ impl Segment {
         for (i, column) in columns.iter_mut().enumerate().take(self.n) {
             debug_assert_eq!(column.len(), self.instants.start);
             match (i, self.pinned) {
-                (0, Some(x)) => column.resize(column.len() + n, x),
-                (1, Some(_)) => column.resize(column.len() + n, 0.0),
+                (0, Some(x)) => append_constant(column, n, x),
+                (1, Some(_)) => append_constant(column, n, 0.0),
                 _ => {
                     let d = self.in_index(i, line);
                     if d[4] == 0.0 {
@@ -209,6 +217,20 @@ impl Segment {
             }
         }
     }
+}
+
+/// Appends `n` copies of `value` to `column` (x and v of a piston held at a stop): a plain
+/// fill of the spare capacity, which compiles to wide stores (`Vec::resize` writes one value
+/// at a time).
+#[inline]
+fn append_constant(column: &mut Vec<f64>, n: usize, value: f64) {
+    column.reserve(n);
+    let len = column.len();
+    for slot in &mut column.spare_capacity_mut()[..n] {
+        slot.write(value);
+    }
+    // SAFETY: the n values after the first `len` were written just above.
+    unsafe { column.set_len(len + n) };
 }
 
 /// [`shifted`] for a cubic, written out: p(a), p'(a)·b, p''(a)/2·b², p'''(a)/6·b³, whose chains
@@ -414,6 +436,30 @@ mod tests {
         assert_eq!(times.len(), 7001);
         for (k, &t) in times.iter().enumerate() {
             assert_eq!(t, grid.time(k), "instant {k}");
+        }
+    }
+
+    #[test]
+    fn take_until_takes_exactly_the_instants_up_to_a_time() {
+        // Step ends on instants, one ulp either side of them and in between, for spacings
+        // whose multiples round both ways; each call takes the instants k·Δ ≤ t1 not yet taken.
+        for interval in [1e-4, 1e-3, 0.1, 1.0 / 3.0, 7.3e-5] {
+            let mut grid = OutputGrid::new(2000.0 * interval, interval);
+            let mut ends = Vec::new();
+            for k in (0..=2003).step_by(7) {
+                let t = grid.time(k);
+                ends.extend([t.next_down(), t, t.next_up(), t + 0.37 * interval]);
+            }
+            ends.sort_by(f64::total_cmp);
+            let mut next = 0;
+            for t1 in ends {
+                let taken = grid.take_until(t1);
+                let want_end =
+                    (0..=grid.last).find(|&k| grid.time(k) > t1).unwrap_or(grid.last + 1).max(next);
+                assert_eq!(taken, next..want_end, "Δ = {interval}, t1 = {t1}");
+                next = want_end;
+            }
+            assert_eq!(next, grid.last + 1, "Δ = {interval}: every instant taken");
         }
     }
 
