@@ -101,7 +101,10 @@ impl<const N: usize> Lu<N> {
 /// step the solves lie on the critical path between one stage's right-hand side and the next.
 #[derive(Clone, Copy, Debug)]
 pub(crate) enum Factored<const N: usize> {
-    Inverse([[f64; N]; N]),
+    /// `A⁻¹` by columns: entry `[j][i]` is `A⁻¹[i][j]`, so that a solve adds up whole
+    /// columns scaled by `b[j]` (lanes of one vector register for N = 4) instead of
+    /// gathering each row from them.
+    InverseColumns([[f64; N]; N]),
     Lu(Lu<N>),
 }
 
@@ -118,18 +121,25 @@ impl<const N: usize> Factored<N> {
             // LU below decides.
             let a4: [[f64; 4]; 4] = std::array::from_fn(|i| std::array::from_fn(|j| a[i][j]));
             if let Some(inv) = inverse_4(&a4) {
-                return Some(Factored::Inverse(std::array::from_fn(|i| std::array::from_fn(|j| inv[i][j]))));
+                return Some(Factored::InverseColumns(std::array::from_fn(|j| {
+                    std::array::from_fn(|i| inv[i][j])
+                })));
             }
         }
         let lu = Lu::factor(a)?;
-        Some(if N <= Self::MAX_INVERSE { Factored::Inverse(lu.inverse()) } else { Factored::Lu(lu) })
+        Some(if N <= Self::MAX_INVERSE {
+            let inv = lu.inverse();
+            Factored::InverseColumns(std::array::from_fn(|j| std::array::from_fn(|i| inv[i][j])))
+        } else {
+            Factored::Lu(lu)
+        })
     }
 
     /// Solve `A x = b`.
     #[inline(always)]
     pub(crate) fn solve(&self, b: &[f64; N]) -> [f64; N] {
         match self {
-            Factored::Inverse(inv) => std::array::from_fn(|i| dot(&inv[i], b)),
+            Factored::InverseColumns(columns) => combine_columns(columns, b),
             Factored::Lu(lu) => lu.solve(b),
         }
     }
@@ -196,21 +206,28 @@ fn inverse_4(a: &[[f64; 4]; 4]) -> Option<[[f64; 4]; 4]> {
     ])
 }
 
-/// Σ a_j·b_j as two interleaved sums (even and odd j) added at the end: for N = 4 a
-/// multiplication and two additions deep instead of a multiplication and three (or four).
+/// Σ_j b_j·c_j for the columns c_j of a matrix (its product with b), as two interleaved sums
+/// (even and odd j) added at the end: for N = 4 a multiplication and two additions deep
+/// instead of a multiplication and three. Each row's sum is formed in the same order, so the
+/// rows are computed side by side.
 #[inline(always)]
-fn dot<const N: usize>(a: &[f64; N], b: &[f64; N]) -> f64 {
+fn combine_columns<const N: usize>(columns: &[[f64; N]; N], b: &[f64; N]) -> [f64; N] {
     if N == 1 {
-        return a[0] * b[0];
+        return std::array::from_fn(|i| columns[0][i] * b[0]);
     }
-    let (mut even, mut odd) = (a[0] * b[0], a[1] * b[1]);
+    let mut even: [f64; N] = std::array::from_fn(|i| columns[0][i] * b[0]);
+    let mut odd: [f64; N] = std::array::from_fn(|i| columns[1][i] * b[1]);
     for j in (2..N).step_by(2) {
-        even += a[j] * b[j];
+        for i in 0..N {
+            even[i] += columns[j][i] * b[j];
+        }
         if j + 1 < N {
-            odd += a[j + 1] * b[j + 1];
+            for i in 0..N {
+                odd[i] += columns[j + 1][i] * b[j + 1];
+            }
         }
     }
-    even + odd
+    std::array::from_fn(|i| even[i] + odd[i])
 }
 
 #[cfg(test)]
@@ -255,12 +272,14 @@ mod tests {
     }
 
     #[test]
-    fn dot_sums_every_product() {
+    fn combined_columns_are_the_matrix_vector_product() {
         fn check<const N: usize>() {
-            let a: [f64; N] = std::array::from_fn(|j| 1.5 + j as f64);
+            // Entries and products exact in binary, so any order of summation gives `want`.
+            let a: [[f64; N]; N] =
+                std::array::from_fn(|i| std::array::from_fn(|j| 1.5 + j as f64 - 0.5 * i as f64));
             let b: [f64; N] = std::array::from_fn(|j| if j % 2 == 0 { 0.25 } else { -2.0 } * (j + 1) as f64);
-            let want: f64 = a.iter().zip(&b).map(|(x, y)| x * y).sum();
-            assert_eq!(dot(&a, &b), want, "N = {N}");
+            let columns: [[f64; N]; N] = std::array::from_fn(|j| std::array::from_fn(|i| a[i][j]));
+            assert_eq!(combine_columns(&columns, &b), matvec(&a, &b), "N = {N}");
         }
         check::<1>();
         check::<2>();
@@ -297,8 +316,10 @@ mod tests {
                 std::array::from_fn(|i| std::array::from_fn(|j| rows[i] * core[i][j] * cols[j]));
             let x: [f64; 4] = std::array::from_fn(|j| uniform() / cols[j]);
             let b = matvec(&a, &x);
-            let Some(Factored::Inverse(inv)) = Factored::new(a) else { panic!("case {case}: not inverted") };
-            let x_adj: [f64; 4] = std::array::from_fn(|i| dot(&inv[i], &b));
+            let Some(Factored::InverseColumns(columns)) = Factored::new(a) else {
+                panic!("case {case}: not inverted")
+            };
+            let x_adj = combine_columns(&columns, &b);
             let x_lu = Lu::factor(a).expect("regular").solve(&b);
             // Errors in the scaled variables x_j·col_j, where the core is well conditioned.
             let size = x.iter().zip(&cols).map(|(x, c)| (x * c).abs()).fold(0.0, f64::max);
@@ -326,10 +347,12 @@ mod tests {
             ];
             let w: [[f64; 4]; 4] =
                 std::array::from_fn(|r| std::array::from_fn(|k| if r == k { c } else { 0.0 } - j[r][k]));
-            let Some(Factored::Inverse(inv)) = Factored::new(w) else { panic!("c = {c}: not inverted") };
+            let Some(Factored::InverseColumns(columns)) = Factored::new(w) else {
+                panic!("c = {c}: not inverted")
+            };
             let x = [1e-6, -0.3, 2e4, -5e3];
             let b = matvec(&w, &x);
-            let x_adj: [f64; 4] = std::array::from_fn(|i| dot(&inv[i], &b));
+            let x_adj = combine_columns(&columns, &b);
             let x_lu = Lu::factor(w).expect("regular").solve(&b);
             for i in 0..4 {
                 let (e_adj, e_lu) =
@@ -346,7 +369,7 @@ mod tests {
         let b = [0.3, -1.0, 2.5, 7.0];
         let lu = Lu::factor(a).expect("regular");
         let (x_lu, x_inv) = (lu.solve(&b), Factored::new(a).expect("regular").solve(&b));
-        assert!(matches!(Factored::new(a), Some(Factored::Inverse(_))));
+        assert!(matches!(Factored::new(a), Some(Factored::InverseColumns(_))));
         for i in 0..4 {
             println!("x[{i}]: LU {} inverse {}", x_lu[i], x_inv[i]);
             assert!((x_lu[i] - x_inv[i]).abs() < 1e-14 * x_lu[i].abs().max(1.0));
@@ -393,9 +416,9 @@ mod tests {
         // Regular, but its determinant (1e400) overflows: LU inverts it.
         let big =
             [[1e100, 0.0, 0.0, 0.0], [0.0, 1e100, 0.0, 0.0], [0.0, 0.0, 1e100, 0.0], [0.0, 0.0, 1.0, 1e100]];
-        let Some(Factored::Inverse(inv)) = Factored::new(big) else { panic!("not inverted") };
-        assert_eq!(inv[0][0], 1e-100);
-        assert!((inv[3][2] + 1e-200).abs() <= 1e-214, "{}", inv[3][2]);
+        let Some(Factored::InverseColumns(columns)) = Factored::new(big) else { panic!("not inverted") };
+        assert_eq!(columns[0][0], 1e-100);
+        assert!((columns[2][3] + 1e-200).abs() <= 1e-214, "A⁻¹[3][2] = {}", columns[2][3]);
         assert!(Lu::factor([[1.0, 2.0], [2.0, 4.0]]).is_none());
         assert!(Lu::factor([[f64::NAN, 0.0], [0.0, 1.0]]).is_none());
         assert!(Lu::factor([[0.0; 3]; 3]).is_none());
