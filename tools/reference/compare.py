@@ -26,6 +26,16 @@ def read_csv(path):
     return [h.strip() for h in header], data
 
 
+def relative_error(a, b):
+    """(max |a − b| / scale, index of that maximum): the scale is the range of the reference
+    column `a`, or max |a| (1 if that is 0 too) where `a` is constant."""
+    d = np.abs(a - b)
+    k = int(np.argmax(d))
+    rng = float(np.max(a) - np.min(a))
+    scale = rng if rng > 0 else (float(np.max(np.abs(a))) or 1.0)
+    return float(d[k] / scale), k
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("a", help="reference CSV (its column ranges are the scale)")
@@ -70,11 +80,9 @@ def main(argv=None):
             b = B[:, ib[h]]
         else:
             b = np.interp(ta, B[:, ib["t"]], B[:, ib[h]])
+        rel, k = relative_error(a, b)
         d = np.abs(a - b)
-        k = int(np.argmax(d))
         rng = float(np.max(a) - np.min(a))
-        scale = rng if rng > 0 else (float(np.max(np.abs(a))) or 1.0)
-        rel = float(d[k] / scale)
         worst = max(worst, rel)
         flag = "  FAIL" if rel > args.tol else ""
         fail |= rel > args.tol
