@@ -121,15 +121,14 @@ impl<const N: usize> Factored<N> {
             // LU below decides.
             let a4: [[f64; 4]; 4] = std::array::from_fn(|i| std::array::from_fn(|j| a[i][j]));
             if let Some(inv) = inverse_4(&a4) {
-                return Some(Factored::InverseColumns(std::array::from_fn(|j| {
-                    std::array::from_fn(|i| inv[i][j])
-                })));
+                return Some(Factored::InverseColumns(transpose(&std::array::from_fn(|i| {
+                    std::array::from_fn(|j| inv[i][j])
+                }))));
             }
         }
         let lu = Lu::factor(a)?;
         Some(if N <= Self::MAX_INVERSE {
-            let inv = lu.inverse();
-            Factored::InverseColumns(std::array::from_fn(|j| std::array::from_fn(|i| inv[i][j])))
+            Factored::InverseColumns(transpose(&lu.inverse()))
         } else {
             Factored::Lu(lu)
         })
@@ -206,6 +205,12 @@ fn inverse_4(a: &[[f64; 4]; 4]) -> Option<[[f64; 4]; 4]> {
     ])
 }
 
+/// The transpose of `a` (its columns as rows).
+#[inline(always)]
+fn transpose<const N: usize>(a: &[[f64; N]; N]) -> [[f64; N]; N] {
+    std::array::from_fn(|j| std::array::from_fn(|i| a[i][j]))
+}
+
 /// Σ_j b_j·c_j for the columns c_j of a matrix (its product with b), as two interleaved sums
 /// (even and odd j) added at the end: for N = 4 a multiplication and two additions deep
 /// instead of a multiplication and three. Each row's sum is formed in the same order, so the
@@ -274,12 +279,12 @@ mod tests {
     #[test]
     fn combined_columns_are_the_matrix_vector_product() {
         fn check<const N: usize>() {
-            // Entries and products exact in binary, so any order of summation gives `want`.
+            // Entries and products exact in binary, so any order of summation gives the
+            // plain row-by-row product.
             let a: [[f64; N]; N] =
                 std::array::from_fn(|i| std::array::from_fn(|j| 1.5 + j as f64 - 0.5 * i as f64));
             let b: [f64; N] = std::array::from_fn(|j| if j % 2 == 0 { 0.25 } else { -2.0 } * (j + 1) as f64);
-            let columns: [[f64; N]; N] = std::array::from_fn(|j| std::array::from_fn(|i| a[i][j]));
-            assert_eq!(combine_columns(&columns, &b), matvec(&a, &b), "N = {N}");
+            assert_eq!(combine_columns(&transpose(&a), &b), matvec(&a, &b), "N = {N}");
         }
         check::<1>();
         check::<2>();
