@@ -384,7 +384,7 @@ impl Simulation {
             match event {
                 Event::Watch(index) => {
                     self.restart(te, &ye);
-                    return Ok(Stop::Watch { index });
+                    return Ok(Stop::Watch { index: index as usize });
                 }
                 Event::LeftStop | Event::RightStop => {
                     let mode = if event == Event::LeftStop { Mode::AtLeftStop } else { Mode::AtRightStop };
@@ -429,8 +429,8 @@ impl Simulation {
                     // saw the smooth continuation of the old one (crate::regime).
                     self.engine.restart(te, &ye, NextStep::Kept);
                     self.regime_switches += 1;
-                    let r = self.regimes[path];
-                    self.regimes[path] = if up { r.up() } else { r.down() };
+                    let r = self.regimes[path as usize];
+                    self.regimes[path as usize] = if up { r.up() } else { r.down() };
                 }
                 Event::SpoolStop => {
                     // The spool hits an end of its stroke: s = ±1, ṡ = 0 (crate::spool).
