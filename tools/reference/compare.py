@@ -27,13 +27,14 @@ def read_csv(path):
 
 
 def relative_error(a, b):
-    """(max |a − b| / scale, index of that maximum): the scale is the range of the reference
-    column `a`, or max |a| (1 if that is 0 too) where `a` is constant."""
+    """(max |a − b| / scale, index k of that maximum, |a_k − b_k|, range of a): the scale is
+    the range of the reference column `a`, or max |a| (1 if that is 0 too) where `a` is
+    constant."""
     d = np.abs(a - b)
     k = int(np.argmax(d))
     rng = float(np.max(a) - np.min(a))
     scale = rng if rng > 0 else (float(np.max(np.abs(a))) or 1.0)
-    return float(d[k] / scale), k
+    return float(d[k] / scale), k, float(d[k]), rng
 
 
 def main(argv=None):
@@ -80,14 +81,12 @@ def main(argv=None):
             b = B[:, ib[h]]
         else:
             b = np.interp(ta, B[:, ib["t"]], B[:, ib[h]])
-        rel, k = relative_error(a, b)
-        d = np.abs(a - b)
-        rng = float(np.max(a) - np.min(a))
+        rel, k, deviation, rng = relative_error(a, b)
         worst = max(worst, rel)
         flag = "  FAIL" if rel > args.tol else ""
         fail |= rel > args.tol
         tk = f"{ta[k]:.6g}" if ta is not None else str(k)
-        print(f"{h:>10} {d[k]:14.6g} {rng:14.6g} {rel:12.3e}  {tk}{flag}")
+        print(f"{h:>10} {deviation:14.6g} {rng:14.6g} {rel:12.3e}  {tk}{flag}")
     print(f"worst relative deviation {worst:.3e} (tol {args.tol:g}): {'FAIL' if fail else 'OK'}")
     return 1 if fail else 0
 

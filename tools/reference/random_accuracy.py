@@ -131,7 +131,7 @@ def main():
             text = scenario(rng, f"random_{i:04d}")
             default_files.append(work / "scenarios" / f"random_{i:04d}.toml")
             tight_files.append(work / "scenarios" / f"random_{i:04d}_tight.toml")
-            default_files[-1].write_text(with_tolerances(text, atol=a.atol) if a.atol else text)
+            default_files[-1].write_text(with_tolerances(text, atol=a.atol) if a.atol is not None else text)
             tight_files[-1].write_text(with_tolerances(text, rtol=1e-10, atol=1e-10))
         codes = run(a.pneusim, default_files, work / "default")
         tight_codes = run(a.pneusim, tight_files, work / "tight")
@@ -145,7 +145,7 @@ def main():
             ht, tight = read_csv(work / "tight" / f"{f.stem}_tight.csv")
             compared += 1
             errors = {c: relative_error(tight[:, ht.index(c)], default[:, h.index(c)]) for c in COLUMNS}
-            column, (rel, k) = max(errors.items(), key=lambda e: e[1][0])
+            column, (rel, k, _, _) = max(errors.items(), key=lambda e: e[1][0])
             worst = max(worst, (rel, f.stem, column))
             if rel > a.tol:
                 over += 1
