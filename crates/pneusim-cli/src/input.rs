@@ -176,11 +176,12 @@ pub fn run_all(inputs: &[Input]) -> Result<Vec<RunOutput>, Failure> {
         let r = run(&inp.scenario)
             .map_err(|error| Failure::simulation(inp.scenario.name.clone(), error, &inp.scenario))?;
         eprintln!(
-            "[{}/{n}] {}: {} samples, {} steps ({} rejected, {} rhs evaluations), {:.1} ms",
+            "[{}/{n}] {}: {} samples, {} steps ({} explicit, {} rejected, {} rhs evaluations), {:.1} ms",
             i + 1,
             inp.scenario.name,
             r.trace.len(),
             r.statistics.steps,
+            r.statistics.explicit_steps,
             r.statistics.rejected,
             r.statistics.rhs_evaluations,
             start.elapsed().as_secs_f64() * 1e3

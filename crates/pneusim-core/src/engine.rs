@@ -13,6 +13,14 @@ use crate::valve::Openings;
 /// |v| ≤ this many v_s is the zone where the smoothed Coulomb friction turns over.
 const FRICTION_ZONE: f64 = 5.0;
 
+/// A free piston's step spans at most this share of the time min_i V_i/(A_i·|v|) in which a
+/// chamber's volume would vanish ([`OdeSystem::max_step`] of [`Phase`]). Chosen together with
+/// [`TOLERANCE_SHARE`](pneusim_ode::rosenbrock::dopri5::TOLERANCE_SHARE), on the presets and
+/// on random scenarios (`tools/reference/random_accuracy.py`): with 0.5 one preset's p2 came
+/// 4e-4 of its range off the independent reference, with 0.3 every column within 3e-5; it
+/// costs RODAS4 no steps on the presets.
+const VOLUME_STEP_FRACTION: f64 = 0.3;
+
 /// A root function of the state: an event fires where it crosses from g < 0 to g ≥ 0.
 type Root<'a, const N: usize> = &'a dyn Fn(&[f64; N]) -> f64;
 
@@ -54,6 +62,30 @@ impl Phase<'_> {
     #[inline]
     fn cushion_roots_watched(&self) -> [bool; 4] {
         [!self.cushion.0, self.cushion.0, !self.cushion.1, self.cushion.1]
+    }
+
+    /// With the smoothed Coulomb friction (MODEL.md §6) F_C·tanh(v/v_s) turns over from −F_C to
+    /// +F_C within a few v_s of v = 0: a step that jumps across that zone is accepted on an
+    /// error estimate that does not see it (the Jacobian at its start no longer holds at its
+    /// end). So a free piston at velocity `v` and acceleration `dv` takes steps that change v
+    /// by at most v_s while |v| ≤ 5·v_s (tanh(5) = 1 − 9e-5), and one slowing down does not
+    /// step past the zone's edge (plus v_s), with dv/dt at the step's start as the rate. No
+    /// limit with another friction law or F_C = 0.
+    #[inline]
+    fn friction_zone_step(&self, v: f64, dv: f64) -> f64 {
+        let load = &self.actuator.params.load;
+        if load.friction_model != crate::params::FrictionModel::Smooth || load.coulomb_friction == 0.0 {
+            return f64::INFINITY;
+        }
+        let (vs, rate) = (load.coulomb_smoothing_velocity, dv.abs());
+        let edge = FRICTION_ZONE * vs;
+        if v.abs() <= edge {
+            vs / rate
+        } else if v * dv < 0.0 {
+            (v.abs() - edge + vs) / rate
+        } else {
+            f64::INFINITY
+        }
     }
 
     /// Adds −F_tab(t)/M to `dv` (dv/dt) of a free piston.
@@ -126,31 +158,26 @@ impl<const N: usize> OdeSystem<N> for Phase<'_> {
         layout.vector(&d)
     }
 
-    /// With the smoothed Coulomb friction (MODEL.md §6) F_C·tanh(v/v_s) turns over from −F_C to
-    /// +F_C within a few v_s of v = 0: a step that jumps across that zone is accepted on an
-    /// error estimate that does not see it (the Jacobian at its start no longer holds at its
-    /// end). So a free piston takes steps that change v by at most v_s while |v| ≤ 5·v_s
-    /// (tanh(5) = 1 − 9e-5), and one slowing down does not step past the zone's edge (plus
-    /// v_s), with dv/dt at the step's start as the rate.
+    /// The longest step a free piston may take: the shorter of two limits (none at a stop).
+    ///
+    /// - **Chamber volumes.** A chamber's pressure varies like 1/V with its volume V =
+    ///   V0 + A·(distance to its end), so as a function of time it has a pole where V would
+    ///   reach 0, a time V/(A·|v|) ahead of the chamber being emptied of volume (and as far back
+    ///   for the one filling): the radius of convergence of the solution's Taylor series. An
+    ///   error estimate from a step that is a sizeable share of that radius does not see the
+    ///   pole coming (next to a stop, DOPRI5 accepted steps of 0.7 of it with dense-output errors
+    ///   tens of times its estimate). So a step spans at most [`VOLUME_STEP_FRACTION`] of
+    ///   min_i V_i/(A_i·|v|); in mid-stroke that is tens of milliseconds and does not bind.
+    /// - **Friction zone** ([`Phase::friction_zone_step`]).
     #[inline]
     fn max_step(&self, _t: f64, y: &[f64; N], f: &[f64; N]) -> f64 {
-        let load = &self.actuator.params.load;
-        if self.mode != Mode::Free
-            || load.friction_model != crate::params::FrictionModel::Smooth
-            || load.coulomb_friction == 0.0
-        {
+        if self.mode != Mode::Free {
             return f64::INFINITY;
         }
-        let (v, rate) = (y[1], f[1].abs());
-        let vs = load.coulomb_smoothing_velocity;
-        let edge = FRICTION_ZONE * vs;
-        if v.abs() <= edge {
-            vs / rate
-        } else if v * f[1] < 0.0 {
-            (v.abs() - edge + vs) / rate
-        } else {
-            f64::INFINITY
-        }
+        let (x, v, a) = (y[0], y[1], self.actuator);
+        let (v1, v2) = a.volumes(x);
+        let volumes = VOLUME_STEP_FRACTION * (v1 / a.area_1).min(v2 / a.area_2) / v.abs();
+        volumes.min(self.friction_zone_step(v, f[1]))
     }
 
     /// ∂f/∂t, nonzero only with a force table (model-reference.md §17.3): ∂v̇/∂t = −Ḟ_tab(t)/M
@@ -720,5 +747,66 @@ fn solver_error(e: pneusim_ode::OdeError, t: f64) -> Error {
             Error::NonPhysicalState { t, what: "the equations gave a non-finite value".into() }
         }
         other => Error::NonPhysicalState { t, what: other.to_string() },
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::params::Scenario;
+
+    /// `Phase::max_step` for a piston at (x, v) with acceleration `dv`, in `mode`.
+    fn max_step(scenario: &Scenario, mode: Mode, x: f64, v: f64, dv: f64) -> f64 {
+        let actuator = Actuator::new(&scenario.params);
+        let state = State { x, v, p1: 3e5, p2: 3e5, ..State::default() };
+        let phase = Phase {
+            actuator: &actuator,
+            openings: Openings::CLOSED,
+            mode,
+            spool_command: 0.0,
+            spool_push: 1.0,
+            direction: v.signum(),
+            cushion: (false, false),
+            regimes: actuator.regimes(&state),
+        };
+        let y: [f64; 4] = actuator.layout().vector(&state);
+        OdeSystem::<4>::max_step(&phase, 0.0, &y, &[v, dv, 0.0, 0.0])
+    }
+
+    #[test]
+    fn a_free_step_spans_at_most_a_share_of_the_time_a_chamber_volume_would_take_to_vanish() {
+        let mut s = Scenario::default();
+        s.params.load.coulomb_friction = 0.0; // no friction-zone limit
+        let a = Actuator::new(&s.params);
+        let (length, v) = (s.params.cylinder.stroke, 2.0);
+        for x in [0.0, 0.001, 0.1 * length, 0.5 * length, length - 0.003, length] {
+            let (v1, v2) = a.volumes(x);
+            let want = VOLUME_STEP_FRACTION * (v1 / a.area_1).min(v2 / a.area_2) / v;
+            for speed in [v, -v] {
+                let got = max_step(&s, Mode::Free, x, speed, 0.0);
+                assert!((got - want).abs() <= 1e-15 * want, "x = {x}: {got} s, want {want} s");
+            }
+        }
+        // Near the right stop the chamber ahead decides: 3 mm + V02/A at 2 m/s.
+        let near = max_step(&s, Mode::Free, length - 0.003, v, 0.0);
+        let ahead = (0.003 + s.params.cylinder.dead_volume_2 / a.area_2) / v;
+        assert!((near - VOLUME_STEP_FRACTION * ahead).abs() < 1e-15, "{near}");
+        // At rest, and at a stop, no limit.
+        assert_eq!(max_step(&s, Mode::Free, 0.1, 0.0, 0.0), f64::INFINITY);
+        assert_eq!(max_step(&s, Mode::AtRightStop, length, 0.0, 0.0), f64::INFINITY);
+    }
+
+    #[test]
+    fn a_step_in_the_friction_zone_changes_v_by_at_most_v_s() {
+        let s = Scenario::default();
+        let vs = s.params.load.coulomb_smoothing_velocity;
+        let (x, dv) = (0.5 * s.params.cylinder.stroke, 40.0);
+        // Inside the zone: v_s/|dv/dt|; slowing down toward it: to its edge plus v_s; leaving it
+        // or speeding up: only the volume limit.
+        assert_eq!(max_step(&s, Mode::Free, x, 2.0 * vs, dv), vs / dv);
+        let outside = 8.0 * vs;
+        let to_edge = max_step(&s, Mode::Free, x, outside, -dv);
+        assert!((to_edge - (outside - FRICTION_ZONE * vs + vs) / dv).abs() < 1e-15, "{to_edge}");
+        assert!(max_step(&s, Mode::Free, x, outside, dv) > 1.0);
     }
 }

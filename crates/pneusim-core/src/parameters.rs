@@ -4,7 +4,9 @@
 //! scenario reference, so they cannot drift apart.
 
 use crate::error::InvalidParameter;
-use crate::params::{FlowModel, FrictionModel, Method, RodSide, Scenario, ThermodynamicModel, ValveDynamics};
+use crate::params::{
+    FlowModel, FrictionModel, Method, NonstiffMethod, RodSide, Scenario, ThermodynamicModel, ValveDynamics,
+};
 
 /// The physical quantity of a parameter, which fixes its SI unit and the unit strings a
 /// scenario file may use for it.
@@ -449,6 +451,14 @@ pub static CHOICES: &[ChoiceSpec] = &[
         description: "Integration method",
         get: |s| s.simulation.method.index(),
         set: |s, i| s.simulation.method = Method::from_index(i),
+    },
+    ChoiceSpec {
+        section: "simulation",
+        key: "nonstiff_method",
+        names: NonstiffMethod::NAMES,
+        description: "Explicit method where the run is not stiff at the step size, or none",
+        get: |s| s.simulation.nonstiff_method.index(),
+        set: |s, i| s.simulation.nonstiff_method = NonstiffMethod::from_index(i),
     },
 ];
 

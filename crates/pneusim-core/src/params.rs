@@ -265,6 +265,17 @@ choice_enum! {
 }
 
 choice_enum! {
+    /// Explicit method for the stretches of a run that are not stiff at the step size.
+    NonstiffMethod {
+        /// Dormand–Prince 5(4) (DOPRI5) wherever h times the Jacobian's scaled spectral radius
+        /// is small, switched to and from the Rosenbrock method automatically. The default.
+        Dopri5 = "dopri5",
+        /// None: Rosenbrock steps throughout.
+        Off = "none",
+    }
+}
+
+choice_enum! {
     /// Thermodynamic level of the chambers (MODEL.md §4, §13).
     ThermodynamicModel {
         /// Chamber temperature fixed at T (the paper's model).
@@ -348,6 +359,8 @@ pub struct SimulationSettings {
     pub atol: f64,
     /// Integration method.
     pub method: Method,
+    /// Explicit method for the non-stiff stretches.
+    pub nonstiff_method: NonstiffMethod,
 }
 
 /// What makes a command fire (MODEL.md §7).
@@ -453,6 +466,7 @@ impl Default for Scenario {
                 rtol: 0.0,
                 atol: 0.0,
                 method: Method::default(),
+                nonstiff_method: NonstiffMethod::default(),
             },
             commands: Vec::new(),
         };

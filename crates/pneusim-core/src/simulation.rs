@@ -31,7 +31,7 @@ use crate::engine::{Engine, Event, NextStep, Phase, check_state, new_engine};
 use crate::error::Error;
 use crate::model::{Actuator, Layout, Mode, State};
 pub use crate::output::{OutputGrid, Segment};
-use crate::params::{ActuatorParams, Initial, Method, SimulationSettings};
+use crate::params::{ActuatorParams, Initial, Method, NonstiffMethod, SimulationSettings};
 use crate::regime::Regimes;
 use crate::valve::{Openings, ValveCommand};
 
@@ -49,6 +49,8 @@ pub enum Stop {
 pub struct Statistics {
     /// Accepted steps.
     pub steps: usize,
+    /// Of these, the steps taken by the explicit method (`simulation.nonstiff_method`).
+    pub explicit_steps: usize,
     /// Rejected steps.
     pub rejected: usize,
     /// Right-hand side evaluations.
@@ -151,7 +153,9 @@ impl Simulation {
             Method::Rodas5P => pneusim_ode::Method::Rodas5P,
             Method::Rodas4 => pneusim_ode::Method::Rodas4,
         };
-        let opts = Options { h_max: settings.duration.max(1e-6), method, ..Options::default() };
+        let nonstiff_steps = settings.nonstiff_method == NonstiffMethod::Dopri5;
+        let opts =
+            Options { h_max: settings.duration.max(1e-6), method, nonstiff_steps, ..Options::default() };
         check_state(&state, 0.0)?;
         let (state, mode) = actuator.initial_state(&state, 0.0);
         let engine = new_engine(layout, &state, &actuator, settings.rtol, settings.atol, opts);
@@ -314,6 +318,7 @@ impl Simulation {
         let s = self.engine.stats();
         Statistics {
             steps: s.accepted,
+            explicit_steps: s.explicit_steps,
             rejected: s.rejected,
             rhs_evaluations: s.rhs_evals,
             mode_changes: self.mode_changes,

@@ -58,6 +58,12 @@
 //!   of each step (and `N` calls for the default finite-difference Jacobian);
 //!   rejected attempts reuse the Jacobian. All
 //!   data lives on the stack; nothing allocates.
+//! * **Non-stiff stretches.** With [`Options::nonstiff_steps`] the integrator takes explicit
+//!   Dormand–Prince 5(4) steps (six right-hand sides, no Jacobian, no solve) wherever the
+//!   Jacobian's scaled spectral radius times the step size is small, and returns to the
+//!   Rosenbrock method when the explicit steps' own stiffness estimate grows, after
+//!   rejections and at every restart, as LSODA switches between Adams and BDF
+//!   ([`rosenbrock::dopri5`] has the details).
 //!
 //! ## Typical driver loop
 //!

@@ -1,4 +1,5 @@
-//! Adaptive Rosenbrock integrators: RODAS4 and Rodas5P.
+//! Adaptive Rosenbrock integrators: RODAS4 and Rodas5P, optionally switching to the explicit
+//! DOPRI5 where the problem is not stiff at the step size ([`dopri5`]).
 //!
 //! # Stage equations
 //!
@@ -47,11 +48,16 @@
 //! max(fac, fac_gus)`. After a rejection the next accepted step may not grow.
 //! A rejected first step shrinks by 10. Steps whose stages produce non-finite
 //! numbers are rejected and shrunk by 4; a singular `W` shrinks by 2.
+//!
+//! With [`Options::nonstiff_steps`], steps where `h·ρ(J)` is small are taken by DOPRI5
+//! instead ([`dopri5`]: when and how it switches, its error test and dense output).
 
 #![allow(clippy::needless_range_loop)] // index loops over stage vectors read best
 
 use crate::linalg::Factored;
 use crate::{OdeError, OdeSystem};
+
+pub mod dopri5;
 
 /// RODAS4 coefficients (`rodas.f`, `METH = 1`; see module docs for the source).
 mod tab {
@@ -202,6 +208,9 @@ const ERR_ACC_MIN_Q: f64 = 0.31622776601683794;
 /// `(1e-2)^{1/5}`, the same floor for Rodas5P.
 const ERR_ACC_MIN_Q5: f64 = 0.3981071705534972;
 
+/// DOPRI5 attempts per step before the Rosenbrock method takes over ([`dopri5`]).
+const EXPLICIT_ATTEMPTS: usize = 2;
+
 /// Absolute cap on the step size (keeps `t + h` finite when `h_max = ∞`).
 const H_ABS_MAX: f64 = 1e300;
 
@@ -256,6 +265,10 @@ pub struct Options {
     pub gustafsson: bool,
     /// The Rosenbrock scheme (default [`Method::Rodas5P`]).
     pub method: Method,
+    /// Take explicit Dormand–Prince 5(4) steps where the problem is not stiff at the step
+    /// size, switching back and forth automatically (see [`dopri5`]; default
+    /// `false`).
+    pub nonstiff_steps: bool,
 }
 
 /// The Rosenbrock scheme of a [`Rosenbrock`] integrator (see the [module docs](self)).
@@ -284,6 +297,7 @@ impl Default for Options {
             fac_max: 6.0,
             gustafsson: true,
             method: Method::Rodas5P,
+            nonstiff_steps: false,
         }
     }
 }
@@ -301,11 +315,13 @@ pub struct Stats {
     /// [`OdeSystem::time_derivative`] are not visible to it: add
     /// `N · jacobian_evals` for the default finite-difference Jacobian.
     pub rhs_evals: usize,
-    /// Calls of [`OdeSystem::jacobian`] (one per accepted step; rejected
+    /// Calls of [`OdeSystem::jacobian`] (one per Rosenbrock step; rejected
     /// attempts reuse it).
     pub jacobian_evals: usize,
     /// Factorisations of `W = I/(hγ) − J` (one per attempt; an explicit inverse for N ≤ 6, from the adjugate for N = 4).
     pub lu_decompositions: usize,
+    /// Accepted steps taken by DOPRI5 ([`Options::nonstiff_steps`]; included in `accepted`).
+    pub explicit_steps: usize,
 }
 
 /// Result of one successful attempt.
@@ -349,6 +365,12 @@ pub struct Rosenbrock<const N: usize> {
     err_acc_q: f64,
     accepted_since_restart: usize,
     last_rejected: bool,
+    // The next step is a DOPRI5 attempt (Options::nonstiff_steps), with f(t, y) kept from the
+    // last one's final stage when it is known.
+    explicit_next: bool,
+    fsal: Option<[f64; N]>,
+    // The last accepted step was a DOPRI5 step (for `undo_step`'s count).
+    last_explicit: bool,
     stats: Stats,
 }
 
@@ -411,6 +433,9 @@ impl<const N: usize> Rosenbrock<N> {
             },
             accepted_since_restart: 0,
             last_rejected: false,
+            explicit_next: false,
+            fsal: None,
+            last_explicit: false,
             stats: Stats::default(),
         }
     }
@@ -524,6 +549,12 @@ impl<const N: usize> Rosenbrock<N> {
         self.stats.accepted -= 1;
         self.stats.rejected += 1;
         self.accepted_since_restart = self.accepted_since_restart.saturating_sub(1);
+        if self.last_explicit {
+            self.stats.explicit_steps -= 1;
+        }
+        self.last_explicit = false;
+        self.explicit_next = false;
+        self.fsal = None;
     }
 
     /// Restart at `(t, y)` after a discontinuity (e.g. an event reset): the
@@ -569,6 +600,8 @@ impl<const N: usize> Rosenbrock<N> {
         self.err_acc_q = self.error_root(1e-2);
         self.accepted_since_restart = 0;
         self.last_rejected = false;
+        self.explicit_next = false;
+        self.fsal = None;
         if !t.is_finite() {
             self.config_error = Some("restart time must be finite");
         }
@@ -826,6 +859,7 @@ impl<const N: usize> Rosenbrock<N> {
         self.h_last = h;
         self.stats.accepted += 1;
         self.accepted_since_restart += 1;
+        self.last_explicit = false;
     }
 
     /// `f(t, y)`, `J` and `∂f/∂t` at the current state.
@@ -863,6 +897,9 @@ impl<const N: usize> Rosenbrock<N> {
         let t = self.t;
         if t_end.is_nan() || t_end <= t {
             return Err(OdeError::InvalidEndTime { t, t_end });
+        }
+        if self.explicit_next && self.step_explicit(sys, t_end)? {
+            return Ok(());
         }
         let (f0, jac, ft) = self.derivatives(sys)?;
         // As in rodas.f, a rejected *first* step (of the run, or after an
@@ -906,6 +943,13 @@ impl<const N: usize> Rosenbrock<N> {
                         h_new = h_new.max(h_proposed);
                     }
                     self.h_next = Some(h_new.min(self.opts.h_max));
+                    if self.opts.nonstiff_steps
+                        && h_new * self.scaled_spectral_bound(&jac) <= dopri5::TO_EXPLICIT
+                    {
+                        self.explicit_next = true;
+                        // Gustafsson's memory is of this method's errors: it starts anew on return.
+                        self.accepted_since_restart = 0;
+                    }
                     return Ok(());
                 }
                 Ok(trial) => {
@@ -944,6 +988,74 @@ impl<const N: usize> Rosenbrock<N> {
         }
     }
 
+    /// A step by DOPRI5 ([`dopri5`]): `Ok(true)` if one was accepted; `Ok(false)` if the
+    /// step is to be taken by the Rosenbrock method instead (the problem looked stiff on a
+    /// rejected attempt, two attempts in a row were rejected, or one gave non-finite values),
+    /// with the next size proposed from the last attempt's error.
+    fn step_explicit<S: OdeSystem<N>>(&mut self, sys: &S, t_end: f64) -> Result<bool, OdeError> {
+        self.explicit_next = false;
+        let t = self.t;
+        let Some(mut h) = self.h_next else { return Ok(false) };
+        let f0 = match self.fsal.take() {
+            Some(f) => f,
+            None => {
+                self.stats.rhs_evals += 1;
+                let f = sys.rhs(t, &self.y);
+                if !all_finite(&f) {
+                    return Err(OdeError::NonFinite { t });
+                }
+                f
+            }
+        };
+        let h_sys = sys.max_step(t, &self.y, &f0);
+        for _ in 0..EXPLICIT_ATTEMPTS {
+            if self.stats.accepted + self.stats.rejected >= self.opts.max_steps {
+                return Err(OdeError::TooManySteps { t, max: self.opts.max_steps });
+            }
+            h = h.min(self.opts.h_max).min(h_sys).min(H_ABS_MAX);
+            let h_proposed = h;
+            let last = t + 1.01 * h >= t_end;
+            if last {
+                h = t_end - t;
+            } else if h.is_nan() || h < self.h_min_at(t) {
+                break;
+            }
+            let Ok(x) = self.attempt_dopri5(sys, h, &f0) else {
+                self.stats.rejected += 1;
+                self.last_rejected = true;
+                self.h_next = Some(0.25 * h);
+                return Ok(false);
+            };
+            let err = x.trial.err;
+            if err <= 1.0 {
+                let t_new = if last { t_end } else { t + h };
+                self.accept(x.trial, h, t_new);
+                self.stats.explicit_steps += 1;
+                self.last_explicit = true;
+                let mut h_new = self.propose_from_root(h, err, err.powf(0.2), ERR_ACC_MIN_Q5);
+                if last && h_proposed > h {
+                    h_new = h_new.max(h_proposed);
+                }
+                self.h_next = Some(h_new.min(self.opts.h_max));
+                self.fsal = Some(x.f_new);
+                self.explicit_next = x.stiffness <= dopri5::TO_IMPLICIT;
+                if !self.explicit_next {
+                    self.accepted_since_restart = 0;
+                }
+                return Ok(true);
+            }
+            self.stats.rejected += 1;
+            self.last_rejected = true;
+            h /= self.controller_fac_q(err.powf(0.2));
+            self.h_next = Some(h);
+            if x.stiffness > dopri5::TO_IMPLICIT {
+                break;
+            }
+        }
+        self.accepted_since_restart = 0;
+        Ok(false)
+    }
+
     /// `fac = h / h_new` of the basic controller, from `err^{1/4}`.
     #[inline]
     fn controller_fac_q(&self, err_q: f64) -> f64 {
@@ -968,9 +1080,16 @@ impl<const N: usize> Rosenbrock<N> {
     /// New step size after an accepted step of size `h` with error `err`.
     #[inline]
     fn propose_after_accept(&mut self, h: f64, err: f64) -> f64 {
-        // err^{1/4} once; (err²/err_acc)^{1/4} = err^{1/2} / err_acc^{1/4}, with err_acc^{1/4}
-        // kept from the previous step: two square roots per step instead of four.
-        let err_q = self.error_root(err);
+        self.propose_from_root(h, err, self.error_root(err), self.error_root(1e-2))
+    }
+
+    /// [`propose_after_accept`](Self::propose_after_accept) for an error `err` whose root
+    /// `err^{1/q}` is `err_q`, with `floor_q` = `(1e-2)^{1/q}`: the controller of every method,
+    /// of its own order.
+    #[inline]
+    fn propose_from_root(&mut self, h: f64, err: f64, err_q: f64, floor_q: f64) -> f64 {
+        // err^{1/q} once; (err²/err_acc)^{1/q} = err_q² / err_acc^{1/q}, with err_acc^{1/q}
+        // kept from the previous step: two roots per step instead of four.
         let mut fac = self.controller_fac_q(err_q);
         if self.opts.gustafsson {
             if self.accepted_since_restart > 1 {
@@ -979,7 +1098,7 @@ impl<const N: usize> Rosenbrock<N> {
                 fac = fac.max(fac_gus);
             }
             self.h_acc = h;
-            self.err_acc_q = if err >= 1e-2 { err_q } else { self.error_root(1e-2) };
+            self.err_acc_q = if err >= 1e-2 { err_q } else { floor_q };
         }
         let mut h_new = h / fac;
         if self.last_rejected {
