@@ -88,6 +88,16 @@ impl Phase<'_> {
         }
     }
 
+    /// Whether the smoothed Coulomb friction turns over at velocity `v`: |v| ≤ 5·v_s with that
+    /// law and F_C > 0.
+    #[inline]
+    fn in_friction_zone(&self, v: f64) -> bool {
+        let load = &self.actuator.params.load;
+        load.friction_model == crate::params::FrictionModel::Smooth
+            && load.coulomb_friction != 0.0
+            && v.abs() <= FRICTION_ZONE * load.coulomb_smoothing_velocity
+    }
+
     /// Adds −F_tab(t)/M to `dv` (dv/dt) of a free piston.
     #[inline]
     fn add_table_force_to(&self, t: f64, dv: &mut f64) {
@@ -178,6 +188,13 @@ impl<const N: usize> OdeSystem<N> for Phase<'_> {
         let (v1, v2) = a.volumes(x);
         let volumes = VOLUME_STEP_FRACTION * (v1 / a.area_1).min(v2 / a.area_2) / v.abs();
         volumes.min(self.friction_zone_step(v, f[1]))
+    }
+
+    /// Not inside the smoothed Coulomb friction's zone |v| ≤ 5·v_s ([`Phase::friction_zone_step`]),
+    /// where F_f turns over within a few v_s.
+    #[inline]
+    fn explicit_allowed(&self, _t: f64, y: &[f64; N], _f: &[f64; N]) -> bool {
+        !(self.mode == Mode::Free && self.in_friction_zone(y[1]))
     }
 
     /// ∂f/∂t, nonzero only with a force table (model-reference.md §17.3): ∂v̇/∂t = −Ḟ_tab(t)/M
@@ -755,8 +772,13 @@ mod tests {
     use super::*;
     use crate::params::Scenario;
 
-    /// `Phase::max_step` for a piston at (x, v) with acceleration `dv`, in `mode`.
-    fn max_step(scenario: &Scenario, mode: Mode, x: f64, v: f64, dv: f64) -> f64 {
+    /// `f(phase, y, f)` for a piston at (x, v) with acceleration `dv`, in `mode`.
+    fn at<R>(
+        scenario: &Scenario,
+        mode: Mode,
+        (x, v, dv): (f64, f64, f64),
+        f: impl Fn(&Phase, &[f64; 4], &[f64; 4]) -> R,
+    ) -> R {
         let actuator = Actuator::new(&scenario.params);
         let state = State { x, v, p1: 3e5, p2: 3e5, ..State::default() };
         let phase = Phase {
@@ -770,7 +792,26 @@ mod tests {
             regimes: actuator.regimes(&state),
         };
         let y: [f64; 4] = actuator.layout().vector(&state);
-        OdeSystem::<4>::max_step(&phase, 0.0, &y, &[v, dv, 0.0, 0.0])
+        f(&phase, &y, &[v, dv, 0.0, 0.0])
+    }
+
+    /// `Phase::max_step` for a piston at (x, v) with acceleration `dv`, in `mode`.
+    fn max_step(scenario: &Scenario, mode: Mode, x: f64, v: f64, dv: f64) -> f64 {
+        at(scenario, mode, (x, v, dv), |p, y, f| OdeSystem::<4>::max_step(p, 0.0, y, f))
+    }
+
+    #[test]
+    fn explicit_steps_stay_out_of_the_friction_zone() {
+        let mut s = Scenario::default();
+        let edge = FRICTION_ZONE * s.params.load.coulomb_smoothing_velocity;
+        let allowed = |s: &Scenario, mode, v| {
+            at(s, mode, (0.1, v, -30.0), |p, y, f| OdeSystem::<4>::explicit_allowed(p, 0.0, y, f))
+        };
+        assert!(!allowed(&s, Mode::Free, 0.0) && !allowed(&s, Mode::Free, -edge));
+        assert!(allowed(&s, Mode::Free, 1.01 * edge) && allowed(&s, Mode::Free, -2.0));
+        assert!(allowed(&s, Mode::AtLeftStop, 0.0), "at a stop v is pinned");
+        s.params.load.coulomb_friction = 0.0;
+        assert!(allowed(&s, Mode::Free, 0.0), "no zone without Coulomb friction");
     }
 
     #[test]

@@ -1007,6 +1007,9 @@ impl<const N: usize> Rosenbrock<N> {
                 f
             }
         };
+        if !sys.explicit_allowed(t, &self.y, &f0) {
+            return Ok(false);
+        }
         let h_sys = sys.max_step(t, &self.y, &f0);
         for _ in 0..EXPLICIT_ATTEMPTS {
             if self.stats.accepted + self.stats.rejected >= self.opts.max_steps {

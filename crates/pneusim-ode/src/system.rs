@@ -62,6 +62,16 @@ pub trait OdeSystem<const N: usize> {
         let _ = (t, y, f);
         f64::INFINITY
     }
+
+    /// Whether a step from `(t, y)` (with `f = f(t, y)`) may be explicit
+    /// ([`Options::nonstiff_steps`](crate::Options)): `false` keeps it on the Rosenbrock
+    /// method, for a range of the state where the right-hand side turns sharply and an
+    /// explicit method's error estimate is the less reliable one. `true` (the default).
+    #[inline]
+    fn explicit_allowed(&self, t: f64, y: &[f64; N], f: &[f64; N]) -> bool {
+        let _ = (t, y, f);
+        true
+    }
 }
 
 /// Forward-difference Jacobian `J[i][j] ≈ (f_i(t, y + δ_j e_j) − f_i(t, y)) / δ_j`

@@ -128,3 +128,33 @@ fn explicit_steps_land_on_the_end_time_and_interpolate_exactly_there() {
     }
     assert!(s.stats().explicit_steps > 0, "{:?}", s.stats());
 }
+
+#[test]
+fn a_system_can_keep_steps_on_the_rosenbrock_method() {
+    // Kepler, with explicit steps refused while q2 > 0 (the upper half of each orbit).
+    struct Guarded;
+    impl OdeSystem<4> for Guarded {
+        fn rhs(&self, t: f64, y: &[f64; 4]) -> [f64; 4] {
+            Kepler.rhs(t, y)
+        }
+        fn explicit_allowed(&self, _t: f64, y: &[f64; 4], _f: &[f64; 4]) -> bool {
+            y[1] <= 0.0
+        }
+    }
+    let tol = Tolerances::uniform(1e-8, 1e-8);
+    let mut s = Rosenbrock::new(0.0, [1.0, 0.0, 0.0, 1.0], tol, switching(Method::Rodas4));
+    let (mut upper, mut lower) = (0, 0);
+    while s.t() < 4.0 * std::f64::consts::PI {
+        let (explicit_before, q2) = (s.stats().explicit_steps, s.y()[1]);
+        s.step(&Guarded, 4.0 * std::f64::consts::PI).unwrap();
+        let explicit = s.stats().explicit_steps > explicit_before;
+        assert!(!(explicit && q2 > 0.0), "an explicit step from q2 = {q2} at t = {}", s.t_prev());
+        if q2 > 0.0 {
+            upper += 1
+        } else if explicit {
+            lower += 1
+        }
+    }
+    println!("{upper} Rosenbrock steps from q2 > 0, {lower} explicit ones from q2 ≤ 0");
+    assert!(upper > 0 && lower > 0);
+}

@@ -20,7 +20,8 @@
 //!   method, from the size the last error asks for), and after an accepted step whose estimate
 //!   `h·|λ| ≈ h·‖D⁻¹(k₇ − k₆)‖ / ‖D⁻¹(y₁ − y₆)‖` (`dopri5.f`'s `hlamb`, from the two stages at
 //!   `t + h`) exceeds [`TO_IMPLICIT`]. DOPRI5's stability region reaches −3.3 on the real axis.
-//! - Every restart and undo returns to the Rosenbrock method.
+//! - Every restart and undo returns to the Rosenbrock method, and a system can keep any step
+//!   on it ([`OdeSystem::explicit_allowed`]).
 //!
 //! # Error, step size and dense output
 //!
@@ -37,11 +38,12 @@ use super::{Failure, Rosenbrock, Trial, all_finite};
 use crate::OdeSystem;
 
 /// DOPRI5's error estimate is held below this share of the tolerance. At equal tolerances
-/// its steps are two to four times as long as RODAS4's in a smooth stretch, and the error
-/// of its solution and dense output inside them came out several times larger (the presets'
-/// p2 up to 1.7e-4 of its range against 6.7e-6 with RODAS4 alone, against the independent
-/// reference); at a fifth, random scenarios came out as close to their tight solutions as with
-/// RODAS4 alone (`tools/reference/random_accuracy.py`, seeds 1–8).
+/// its steps are two to four times as long as RODAS4's in a smooth stretch, and the error of
+/// its solution and dense output inside them came out several times larger (a preset's p2
+/// 1.7e-4 of its range off the independent reference, against 6.7e-6 with RODAS4 alone). At
+/// a fifth, 14 of 2400 random scenarios (`tools/reference/random_accuracy.py`, seeds 1–8) had
+/// a column more than 1e-4 of its range off their tight solutions, against 13 with RODAS4
+/// alone.
 pub const TOLERANCE_SHARE: f64 = 0.2;
 
 /// Switch to DOPRI5 when the next step's `h·ρ(J)` bound is at most this.
