@@ -16,9 +16,9 @@ const FRICTION_ZONE: f64 = 5.0;
 /// A free piston's step spans at most this share of the time min_i V_i/(A_i·|v|) in which a
 /// chamber's volume would vanish ([`OdeSystem::max_step`] of [`Phase`]). Chosen together with
 /// [`TOLERANCE_SHARE`](pneusim_ode::rosenbrock::dopri5::TOLERANCE_SHARE), on the presets and
-/// on random scenarios (`tools/reference/random_accuracy.py`): with 0.5 one preset's p2 came
-/// 4e-4 of its range off the independent reference, with 0.3 every column within 3e-5; it
-/// costs RODAS4 no steps on the presets.
+/// on random scenarios (`tools/reference/random_accuracy.py`): with DOPRI5's error at the full
+/// tolerance, 0.5 left one preset's p2 4.2e-4 of its range off the independent reference and
+/// 0.3 every column within 2.6e-5. It costs RODAS4 no steps on the presets.
 const VOLUME_STEP_FRACTION: f64 = 0.3;
 
 /// A root function of the state: an event fires where it crosses from g < 0 to g ≥ 0.
