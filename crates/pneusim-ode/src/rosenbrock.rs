@@ -333,6 +333,18 @@ struct Trial<const N: usize> {
     q3: [f64; N],
 }
 
+/// The size of an attempt ([`Rosenbrock::attempt_size`]).
+struct AttemptSize {
+    /// The size to attempt: `proposed`, or the rest of the way to `t_end`.
+    h: f64,
+    /// The proposal after the bounds (kept as the guess after a shortened last step).
+    proposed: f64,
+    /// The attempt ends on `t_end`.
+    last: bool,
+    /// `proposed` is below the minimum step size (or NaN).
+    too_small: bool,
+}
+
 /// Why an attempt could not produce a result.
 enum Failure {
     NonFinite,
@@ -915,22 +927,16 @@ impl<const N: usize> Rosenbrock<N> {
         // The size and error of the last attempt that failed the error test.
         let mut failed: Option<(f64, f64)> = None;
         loop {
-            if self.stats.accepted + self.stats.rejected >= self.opts.max_steps {
-                return Err(OdeError::TooManySteps { t, max: self.opts.max_steps });
-            }
-            // H_ABS_MAX keeps t + h finite even with h_max = t_end = ∞.
-            h = h.min(self.opts.h_max).min(h_sys).min(H_ABS_MAX);
-            let h_proposed = h;
-            let last = t + 1.01 * h >= t_end;
-            if last {
-                h = t_end - t;
-            } else if h.is_nan() || h < self.h_min_at(t) {
+            let size = self.attempt_size(h, h_sys, t_end)?;
+            if size.too_small {
                 return Err(if last_nonfinite {
                     OdeError::NonFinite { t }
                 } else {
-                    OdeError::StepSizeTooSmall { t, h }
+                    OdeError::StepSizeTooSmall { t, h: size.proposed }
                 });
             }
+            let (h_proposed, last) = (size.proposed, size.last);
+            h = size.h;
             let h_tried = h;
             match self.attempt(sys, h, &jac, &f0, ft.as_ref()) {
                 Ok(trial) if trial.err <= 1.0 => {
@@ -988,6 +994,22 @@ impl<const N: usize> Rosenbrock<N> {
         }
     }
 
+    /// The size of the next attempt from the proposal `h`, with the system's bound `h_sys`:
+    /// the attempt budget checked, `h` clamped, and stretched or shortened to land on `t_end`
+    /// when within 1 % of a step of it.
+    #[inline]
+    fn attempt_size(&self, h: f64, h_sys: f64, t_end: f64) -> Result<AttemptSize, OdeError> {
+        let t = self.t;
+        if self.stats.accepted + self.stats.rejected >= self.opts.max_steps {
+            return Err(OdeError::TooManySteps { t, max: self.opts.max_steps });
+        }
+        // H_ABS_MAX keeps t + h finite even with h_max = t_end = ∞.
+        let proposed = h.min(self.opts.h_max).min(h_sys).min(H_ABS_MAX);
+        let last = t + 1.01 * proposed >= t_end;
+        let too_small = !last && (proposed.is_nan() || proposed < self.h_min_at(t));
+        Ok(AttemptSize { h: if last { t_end - t } else { proposed }, proposed, last, too_small })
+    }
+
     /// A step by DOPRI5 ([`dopri5`]): `Ok(true)` if one was accepted; `Ok(false)` if the
     /// step is to be taken by the Rosenbrock method instead (the problem looked stiff on a
     /// rejected attempt, two attempts in a row were rejected, or one gave non-finite values),
@@ -1012,17 +1034,12 @@ impl<const N: usize> Rosenbrock<N> {
         }
         let h_sys = sys.max_step(t, &self.y, &f0);
         for _ in 0..EXPLICIT_ATTEMPTS {
-            if self.stats.accepted + self.stats.rejected >= self.opts.max_steps {
-                return Err(OdeError::TooManySteps { t, max: self.opts.max_steps });
-            }
-            h = h.min(self.opts.h_max).min(h_sys).min(H_ABS_MAX);
-            let h_proposed = h;
-            let last = t + 1.01 * h >= t_end;
-            if last {
-                h = t_end - t;
-            } else if h.is_nan() || h < self.h_min_at(t) {
+            let size = self.attempt_size(h, h_sys, t_end)?;
+            if size.too_small {
                 break;
             }
+            let (h_proposed, last) = (size.proposed, size.last);
+            h = size.h;
             let Ok(x) = self.attempt_dopri5(sys, h, &f0) else {
                 self.stats.rejected += 1;
                 self.last_rejected = true;
