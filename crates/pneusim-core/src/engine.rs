@@ -73,12 +73,10 @@ impl Phase<'_> {
     /// limit with another friction law or F_C = 0.
     #[inline]
     fn friction_zone_step(&self, v: f64, dv: f64) -> f64 {
-        let load = &self.actuator.params.load;
-        if load.friction_model != crate::params::FrictionModel::Smooth || load.coulomb_friction == 0.0 {
+        let Some(edge) = self.friction_zone_edge() else {
             return f64::INFINITY;
-        }
-        let (vs, rate) = (load.coulomb_smoothing_velocity, dv.abs());
-        let edge = FRICTION_ZONE * vs;
+        };
+        let (vs, rate) = (self.actuator.params.load.coulomb_smoothing_velocity, dv.abs());
         if v.abs() <= edge {
             vs / rate
         } else if v * dv < 0.0 {
@@ -88,14 +86,13 @@ impl Phase<'_> {
         }
     }
 
-    /// Whether the smoothed Coulomb friction turns over at velocity `v`: |v| ≤ 5·v_s with that
-    /// law and F_C > 0.
+    /// The edge 5·v_s of the zone |v| ≤ 5·v_s where the smoothed Coulomb friction turns over;
+    /// `None` with another friction law or F_C = 0.
     #[inline]
-    fn in_friction_zone(&self, v: f64) -> bool {
+    fn friction_zone_edge(&self) -> Option<f64> {
         let load = &self.actuator.params.load;
-        load.friction_model == crate::params::FrictionModel::Smooth
-            && load.coulomb_friction != 0.0
-            && v.abs() <= FRICTION_ZONE * load.coulomb_smoothing_velocity
+        (load.friction_model == crate::params::FrictionModel::Smooth && load.coulomb_friction != 0.0)
+            .then_some(FRICTION_ZONE * load.coulomb_smoothing_velocity)
     }
 
     /// Adds −F_tab(t)/M to `dv` (dv/dt) of a free piston.
@@ -194,7 +191,7 @@ impl<const N: usize> OdeSystem<N> for Phase<'_> {
     /// where F_f turns over within a few v_s.
     #[inline]
     fn explicit_allowed(&self, _t: f64, y: &[f64; N], _f: &[f64; N]) -> bool {
-        !(self.mode == Mode::Free && self.in_friction_zone(y[1]))
+        self.mode != Mode::Free || self.friction_zone_edge().is_none_or(|edge| y[1].abs() > edge)
     }
 
     /// ∂f/∂t, nonzero only with a force table (model-reference.md §17.3): ∂v̇/∂t = −Ḟ_tab(t)/M
