@@ -202,11 +202,12 @@ mod tab5 {
 }
 
 /// `(1e-2)^{1/4}`: the floor `err_acc ≥ 1e-2` of the Gustafsson controller (as `rodas.f`),
-/// stored as a fourth root.
+/// stored as a fourth root (`1e-2.sqrt().sqrt()`, bit for bit).
 const ERR_ACC_MIN_Q: f64 = 0.31622776601683794;
 
-/// `(1e-2)^{1/5}`, the same floor for Rodas5P.
-const ERR_ACC_MIN_Q5: f64 = 0.3981071705534972;
+/// `(1e-2)^{1/5}`, the same floor for the methods with q = 5 (Rodas5P, DOPRI5): `1e-2.powf(0.2)`,
+/// bit for bit, as their error roots are taken.
+const ERR_ACC_MIN_Q5: f64 = 0.39810717055349726;
 
 /// DOPRI5 attempts per step before the Rosenbrock method takes over ([`dopri5`]).
 const EXPLICIT_ATTEMPTS: usize = 2;
@@ -386,6 +387,15 @@ pub struct Rosenbrock<const N: usize> {
     stats: Stats,
 }
 
+/// [`ERR_ACC_MIN_Q`] or [`ERR_ACC_MIN_Q5`]: the error root of 1e-2 for `method`.
+#[inline]
+fn error_floor_root(method: Method) -> f64 {
+    match method {
+        Method::Rodas4 => ERR_ACC_MIN_Q,
+        Method::Rodas5P => ERR_ACC_MIN_Q5,
+    }
+}
+
 #[inline(always)]
 fn all_finite<const N: usize>(v: &[f64; N]) -> bool {
     v.iter().all(|x| x.is_finite())
@@ -439,10 +449,7 @@ impl<const N: usize> Rosenbrock<N> {
             h_last: 0.0,
             h_estimate_max: f64::INFINITY,
             h_acc: 0.0,
-            err_acc_q: match opts.method {
-                Method::Rodas4 => ERR_ACC_MIN_Q,
-                Method::Rodas5P => ERR_ACC_MIN_Q5,
-            },
+            err_acc_q: error_floor_root(opts.method),
             accepted_since_restart: 0,
             last_rejected: false,
             explicit_next: false,
@@ -609,7 +616,7 @@ impl<const N: usize> Rosenbrock<N> {
         self.h_last = 0.0;
         self.h_next = h.filter(|h| *h > 0.0 && h.is_finite()).map(|h| h.min(self.opts.h_max));
         self.h_acc = 0.0;
-        self.err_acc_q = self.error_root(1e-2);
+        self.err_acc_q = error_floor_root(self.opts.method);
         self.accepted_since_restart = 0;
         self.last_rejected = false;
         self.explicit_next = false;
@@ -1100,7 +1107,7 @@ impl<const N: usize> Rosenbrock<N> {
     /// New step size after an accepted step of size `h` with error `err`.
     #[inline]
     fn propose_after_accept(&mut self, h: f64, err: f64) -> f64 {
-        self.propose_from_root(h, err, self.error_root(err), self.error_root(1e-2))
+        self.propose_from_root(h, err, self.error_root(err), error_floor_root(self.opts.method))
     }
 
     /// [`propose_after_accept`](Self::propose_after_accept) for an error `err` whose root
