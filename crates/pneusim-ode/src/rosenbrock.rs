@@ -46,7 +46,10 @@
 //! accepted steps) with Gustafsson's predictive controller as in
 //! `rodas.f`: `fac_gus = (h_acc/h)·(err²/err_acc)^{1/q}/safety`, `fac =
 //! max(fac, fac_gus)`. After a rejection the next accepted step may not grow.
-//! A rejected first step shrinks by 10. Steps whose stages produce non-finite
+//! A rejected first step (of the run, or after an automatic starting-step
+//! estimate) whose error is beyond the controller's largest cut shrinks by 10,
+//! as in `rodas.f`; one with a moderate error takes the controller's cut, as any
+//! other step. Steps whose stages produce non-finite
 //! numbers are rejected and shrunk by 4; a singular `W` shrinks by 2.
 //!
 //! With [`Options::nonstiff_steps`], steps where `h·ρ(J)` is small are taken by DOPRI5
@@ -921,8 +924,7 @@ impl<const N: usize> Rosenbrock<N> {
             return Ok(());
         }
         let (f0, jac, ft) = self.derivatives(sys)?;
-        // As in rodas.f, a rejected *first* step (of the run, or after an
-        // automatic starting-step estimate) shrinks by a factor 10.
+        // A first step: of the run, or after an automatic starting-step estimate.
         let first = self.stats.accepted == 0 || self.h_next.is_none();
         let mut h = match self.h_next {
             Some(h) => h,
@@ -967,7 +969,7 @@ impl<const N: usize> Rosenbrock<N> {
                 }
                 Ok(trial) => {
                     last_nonfinite = false;
-                    h = if first { 0.1 * h } else { h / self.controller_fac(trial.err) };
+                    h = self.size_after_rejection(h, trial.err, first);
                     if let Some((h_failed, err_failed)) = failed
                         && trial.err / err_failed > h_tried / h_failed
                     {
@@ -1081,6 +1083,17 @@ impl<const N: usize> Rosenbrock<N> {
         }
         self.accepted_since_restart = 0;
         Ok(false)
+    }
+
+    /// The size of the attempt after a rejected one of size `h` with error `err` > 1: the
+    /// controller's cut `h/fac`; on a `first` step whose error is beyond the largest cut
+    /// (`fac` clamped at `1/fac_min`), a tenth of `h`, as `rodas.f` shrinks every rejected
+    /// first step. An error of a few times the tolerance says as much about the size that
+    /// fits on a first step as on any other; the fixed tenth wasted a step or two on the
+    /// way back up after most restarts at an event (a first attempt 1.5–30 times over).
+    fn size_after_rejection(&self, h: f64, err: f64, first: bool) -> f64 {
+        let fac = self.controller_fac(err);
+        if first && fac >= 1.0 / self.opts.fac_min { 0.1 * h } else { h / fac }
     }
 
     /// `fac = h / h_new` of the basic controller, from `err^{1/4}`.
@@ -1317,6 +1330,29 @@ mod tests {
             s.last_rejected = true;
             assert_eq!(s.propose_after_accept(1e-3, 0.0), 1e-3);
             assert!(!s.last_rejected);
+        }
+    }
+
+    /// After a rejection: the controller's cut `h/clamp(err^{1/q}/safety)`, also on a first
+    /// step; a tenth of `h` only on a first step whose cut is clamped at `1/fac_min`.
+    #[test]
+    fn a_rejected_first_step_takes_the_controller_cut_unless_the_error_is_beyond_it() {
+        for (method, q) in [(Method::Rodas4, 4.0), (Method::Rodas5P, 5.0)] {
+            let o = Options { method, ..Options::default() };
+            let s = Rosenbrock::new(0.0, [1.0], Tolerances::uniform(1e-6, 1e-6), o);
+            let cut = |err: f64| 1e-3 / (err.powf(1.0 / q) / o.safety).clamp(1.0 / o.fac_max, 1.0 / o.fac_min);
+            // The error at which the cut reaches its limit 1/fac_min.
+            let limit = (o.safety / o.fac_min).powf(q);
+            for err in [1.5, 30.0, 0.9 * limit] {
+                for first in [false, true] {
+                    let got = s.size_after_rejection(1e-3, err, first);
+                    assert!((got - cut(err)).abs() <= 1e-15 * cut(err), "{method:?} err {err}: {got:e}");
+                }
+            }
+            for err in [1.01 * limit, 2e4] {
+                assert_eq!(s.size_after_rejection(1e-3, err, false), 1e-3 * o.fac_min, "{method:?} err {err}");
+                assert_eq!(s.size_after_rejection(1e-3, err, true), 1e-4, "{method:?} err {err}");
+            }
         }
     }
 }
