@@ -18,7 +18,7 @@ use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 use pneusim_core::trace::Trace;
 
-/// Width and height of a figure [px] (SVG user units for `.svg`).
+/// Width and height of a figure \[px\] (SVG user units for `.svg`).
 pub const FIGURE_SIZE: (u32, u32) = (1000, 800);
 
 /// Font family name under which the embedded font is registered.
@@ -96,8 +96,8 @@ pub enum PlotError {
 
 /// Draws one trace in the paper's two-panel layout to `path` (`.png` or `.svg`).
 ///
-/// Panel (a): p1 and p2 [bar, absolute] against t [s]. Panel (b): the `force` column F_c [N]
-/// on the left axis and v [m/s] on the right axis, against t [s].
+/// Panel (a): p1 and p2 [bar, absolute] against t \[s\]. Panel (b): the `force` column F_c \[N\]
+/// on the left axis and v [m/s] on the right axis, against t \[s\].
 pub fn paper_figure(trace: &Trace, title: &str, path: &Path) -> Result<(), PlotError> {
     let data = TraceCurves::new("trace", trace)?;
     let palette = Palette::PerQuantity;
@@ -272,11 +272,11 @@ fn legend_entries(palette: Palette, data: &[TraceCurves], names: [&str; 2]) -> V
     }
 }
 
-/// Line width of the curves [px].
+/// Line width of the curves \[px\].
 const LINE_WIDTH: u32 = 2;
-/// Dash and gap length of dashed curves [px].
+/// Dash and gap length of dashed curves \[px\].
 const DASH: (u32, u32) = (8, 5);
-/// Width of the legend column right of each panel [px].
+/// Width of the legend column right of each panel \[px\].
 const LEGEND_WIDTH: u32 = 190;
 
 fn render(data: &[TraceCurves], palette: Palette, title: &str, path: &Path) -> Result<(), PlotError> {
@@ -418,7 +418,7 @@ fn draw<DB: DrawingBackend>(
     Ok(())
 }
 
-/// Title font sizes tried, largest first [px].
+/// Title font sizes tried, largest first \[px\].
 const TITLE_SIZES: [u32; 4] = [26, 23, 20, 18];
 
 /// Splits `title` at spaces into lines no wider than `width` according to `measure`, at most
@@ -574,7 +574,7 @@ fn draw_secondary_run<'a, DB: DrawingBackend + 'a>(
     Ok(())
 }
 
-/// Longest legend label that fits the legend column [characters].
+/// Longest legend label that fits the legend column \[characters\].
 const MAX_LABEL_CHARS: usize = 17;
 
 /// `label`, shortened with "…" to at most [`MAX_LABEL_CHARS`] characters.

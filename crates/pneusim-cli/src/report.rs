@@ -36,15 +36,15 @@ pub struct ReportEntry {
 
 /// Speed above which the piston counts as moving [m/s].
 pub const MOVING_SPEED: f64 = 1e-3;
-/// Distance from an end within which the piston counts as at that end stop [m].
+/// Distance from an end within which the piston counts as at that end stop \[m\].
 pub const STOP_TOLERANCE: f64 = 1e-4;
-/// Stroke L of the paper's cylinder, used for the presets [m] (MODEL.md §9).
+/// Stroke L of the paper's cylinder, used for the presets \[m\] (MODEL.md §9).
 pub const PRESET_STROKE: f64 = 0.3;
-/// Least rise and fall around a pressure peak for it to count as an oscillation [Pa].
+/// Least rise and fall around a pressure peak for it to count as an oscillation \[Pa\].
 pub const OSCILLATION_PROMINENCE: f64 = 2e3;
 
 /// For a run of unknown stroke: how long the piston must rest at its largest position for
-/// that to count as the right end stop [s].
+/// that to count as the right end stop \[s\].
 pub const REST_TIME: f64 = 5e-3;
 
 const BAR: f64 = 1e5;
@@ -118,22 +118,22 @@ pub fn paper_observation(name: &str) -> Option<&'static str> {
 /// missing.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct TraceMetrics {
-    /// First time the piston moves, |v| > 1 mm/s [s].
+    /// First time the piston moves, |v| > 1 mm/s \[s\].
     pub motion_start: Option<f64>,
     /// First arrival at an end stop after having been away from it.
     pub end_stop: Option<StopArrival>,
-    /// (time [s], velocity [m/s]) of the largest |v|.
+    /// (time \[s\], velocity [m/s]) of the largest |v|.
     pub peak_velocity: Option<(f64, f64)>,
-    /// (time [s], force [N]) of the smallest and of the largest F_c.
+    /// (time \[s\], force \[N\]) of the smallest and of the largest F_c.
     pub force_min: Option<(f64, f64)>,
     pub force_max: Option<(f64, f64)>,
-    /// Last finite sample of t [s], x [m], v [m/s], p1, p2 [Pa].
+    /// Last finite sample of t \[s\], x \[m\], v [m/s], p1, p2 \[Pa\].
     pub final_time: Option<f64>,
     pub final_position: Option<f64>,
     pub final_velocity: Option<f64>,
     pub final_p1: Option<f64>,
     pub final_p2: Option<f64>,
-    /// Time from which |v| < 1 mm/s to the end [s]; `None` if still moving at the end.
+    /// Time from which |v| < 1 mm/s to the end \[s\]; `None` if still moving at the end.
     pub settle_time: Option<f64>,
     /// Number of oscillation peaks of p1 and of p2.
     pub p1_peaks: usize,
@@ -152,14 +152,14 @@ pub enum Stop {
 /// Arrival at an end stop.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StopArrival {
-    /// Time of arrival [s].
+    /// Time of arrival \[s\].
     pub t: f64,
     pub stop: Stop,
-    /// Position of that stop [m].
+    /// Position of that stop \[m\].
     pub x: f64,
 }
 
-/// One sample of a column: (time t [s], value in the column's SI unit).
+/// One sample of a column: (time t \[s\], value in the column's SI unit).
 pub type Sample = (f64, f64);
 
 /// Finite (t, y) pairs of two columns.
@@ -310,7 +310,7 @@ pub fn count_peaks(y: &[f64], prominence: f64) -> usize {
     peaks
 }
 
-/// All metrics of a trace; `stroke` is L [m], or `None` when it is unknown: then the right end
+/// All metrics of a trace; `stroke` is L \[m\], or `None` when it is unknown: then the right end
 /// stop is where the piston comes to rest at its largest position (see the module doc).
 pub fn trace_metrics(trace: &Trace, stroke: Option<f64>) -> TraceMetrics {
     let col = |name: &str| trace.column(name).unwrap_or(&[]);

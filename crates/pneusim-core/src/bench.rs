@@ -9,7 +9,7 @@ use crate::run::run;
 
 /// Timing of one scenario.
 pub struct BenchResult {
-    /// Median wall time of one run [µs].
+    /// Median wall time of one run \[µs\].
     pub median_us: f64,
     /// Number of runs timed.
     pub runs: usize,

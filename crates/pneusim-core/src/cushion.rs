@@ -23,11 +23,11 @@ use crate::valve::Openings;
 /// The cushions of both ends, with their constants precomputed.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Cushion {
-    /// Cushion length, l_c [m]; 0 = no cushioning.
+    /// Cushion length, l_c \[m\]; 0 = no cushioning.
     pub length: f64,
     /// Throttle fraction of a full valve path, f_c = a_c/a_max [–].
     pub fraction: f64,
-    /// Stroke, L [m].
+    /// Stroke, L \[m\].
     pub stroke: f64,
 }
 
@@ -48,7 +48,7 @@ impl Cushion {
         self.length > 0.0
     }
 
-    /// The cushioned chambers at position `x` [m]: 1 while x < l_c, 2 while x > L − l_c.
+    /// The cushioned chambers at position `x` \[m\]: 1 while x < l_c, 2 while x > L − l_c.
     pub fn active_at(&self, x: f64) -> Active {
         if !self.enabled() {
             return (false, false);

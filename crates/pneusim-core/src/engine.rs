@@ -24,7 +24,7 @@ const VOLUME_STEP_FRACTION: f64 = 0.3;
 /// A root function of the state: an event fires where it crosses from g < 0 to g ≥ 0.
 type Root<'a, const N: usize> = &'a dyn Fn(&[f64; N]) -> f64;
 
-/// Events are located in time to within this [s].
+/// Events are located in time to within this \[s\].
 pub const EVENT_TIME_TOLERANCE: f64 = 1e-12;
 
 /// The right-hand side for one mode and one valve opening: what the solver integrates

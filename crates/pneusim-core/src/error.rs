@@ -6,7 +6,7 @@ use thiserror::Error;
 #[derive(Debug, Clone, PartialEq, Eq, Error)]
 #[error("{key} = {value} is not allowed: expected {allowed}")]
 pub struct InvalidParameter {
-    /// Dotted key, e.g. "cylinder.bore" or "command[2].u".
+    /// Dotted key, e.g. "cylinder.bore" or "command\[2\].u".
     pub key: String,
     /// The offending value as given (SI units).
     pub value: String,

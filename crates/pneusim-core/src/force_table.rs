@@ -7,7 +7,7 @@
 //!          = F_n                                                  t ≥ t_n
 //! ```
 //!
-//! t_k [s] strictly increasing, F_k [N] positive when opposing +x motion (like `load.force`).
+//! t_k \[s\] strictly increasing, F_k \[N\] positive when opposing +x motion (like `load.force`).
 //! F_tab is added to F_load (crate::load). The right-hand side is then time-dependent but
 //! smooth on every piece [t_k, t_{k+1}]: the driver ends solver steps at every t_k
 //! ([`ForceTable::next_breakpoint`]) and the solver gets ∂f/∂t from [`ForceTable::slope`].
@@ -43,7 +43,7 @@ impl ForceTable {
     /// No table: F_tab = 0.
     pub const EMPTY: ForceTable = ForceTable { len: 0, times: [0.0; MAX_POINTS], forces: [0.0; MAX_POINTS] };
 
-    /// A table of (t [s], F [N]) pairs in the given order (checked by [`validate`]).
+    /// A table of (t \[s\], F \[N\]) pairs in the given order (checked by [`validate`]).
     pub fn from_points(points: &[(f64, f64)]) -> Result<ForceTable, TooManyPoints> {
         let mut table = ForceTable::EMPTY;
         for &p in points {
@@ -52,7 +52,7 @@ impl ForceTable {
         Ok(table)
     }
 
-    /// Appends the pair (t [s], F [N]).
+    /// Appends the pair (t \[s\], F \[N\]).
     pub fn push(&mut self, (t, f): (f64, f64)) -> Result<(), TooManyPoints> {
         if self.len == MAX_POINTS {
             return Err(TooManyPoints);
@@ -87,7 +87,7 @@ impl ForceTable {
         Some(times.partition_point(|&tk| tk <= t) - 1)
     }
 
-    /// F_tab(t) [N].
+    /// F_tab(t) \[N\].
     #[inline]
     pub fn value(&self, t: f64) -> f64 {
         if self.len == 0 {

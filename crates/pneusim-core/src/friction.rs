@@ -13,13 +13,13 @@
 //!   `MassWithStopAndFriction`), so the right-hand side stays smooth when the solver's trial
 //!   stages overshoot v = 0; the driver locates the root of v and decides stick or reversal.
 //!
-//! Symbols: v velocity [m/s]; c_v viscous coefficient [N·s/m]; F_C Coulomb force [N]; v_s
-//! tanh smoothing velocity [m/s]; F_S static (break-away) force [N], F_S ≥ F_C; v_st Stribeck
+//! Symbols: v velocity [m/s]; c_v viscous coefficient [N·s/m]; F_C Coulomb force \[N\]; v_s
+//! tanh smoothing velocity [m/s]; F_S static (break-away) force \[N\], F_S ≥ F_C; v_st Stribeck
 //! velocity [m/s].
 
 use crate::params::Load;
 
-/// Smoothed Coulomb + viscous friction, F_f(v) = c_v·v + F_C·tanh(v/v_s) [N] (MODEL.md §6).
+/// Smoothed Coulomb + viscous friction, F_f(v) = c_v·v + F_C·tanh(v/v_s) \[N\] (MODEL.md §6).
 #[inline]
 pub fn smooth(v: f64, load: &Load) -> f64 {
     let z = v / load.coulomb_smoothing_velocity;
@@ -54,7 +54,7 @@ pub fn smooth_slope(v: f64, load: &Load) -> f64 {
 }
 
 /// Stribeck friction while sliding in direction `direction` (+1 toward +x, −1 toward −x):
-/// F_f(v) = d·(F_C + (F_S − F_C)·exp(−(v/v_st)²)) + c_v·v [N] (model-reference.md §15.3).
+/// F_f(v) = d·(F_C + (F_S − F_C)·exp(−(v/v_st)²)) + c_v·v \[N\] (model-reference.md §15.3).
 ///
 /// Valid for v of the sign of d (and for the small overshoot of a solver stage past v = 0,
 /// where it continues smoothly). With `direction` = 0 it is the viscous part only.

@@ -19,9 +19,9 @@ use crate::regime::{Boundaries, Regime};
 
 /// Density of the ISO 8778 reference atmosphere, ρ0 [kg/m³].
 pub const REFERENCE_DENSITY: f64 = 1.185;
-/// Temperature of the ISO 8778 reference atmosphere, T0 [K].
+/// Temperature of the ISO 8778 reference atmosphere, T0 \[K\].
 pub const REFERENCE_TEMPERATURE: f64 = 293.15;
-/// Absolute pressure of the ISO 8778 reference atmosphere, p0 [Pa].
+/// Absolute pressure of the ISO 8778 reference atmosphere, p0 \[Pa\].
 pub const REFERENCE_PRESSURE: f64 = 100e3;
 
 /// The ISO 6358 law of one valve path type.
@@ -77,8 +77,8 @@ impl Iso6358Law {
     }
 
     /// Signed mass flow from node u to node d [kg/s] with opening fraction `opening`,
-    /// pressures `p_up`, `p_down` [Pa] and the upstream temperature of the actual flow
-    /// direction `temperature` [K].
+    /// pressures `p_up`, `p_down` \[Pa\] and the upstream temperature of the actual flow
+    /// direction `temperature` \[K\].
     #[inline]
     pub fn mass_flow(&self, p_up: f64, p_down: f64, opening: f64, temperature: f64) -> f64 {
         self.mass_flow_in(Regime::of(p_up, p_down, self.boundaries()), p_up, p_down, opening, temperature)

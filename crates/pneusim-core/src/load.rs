@@ -4,9 +4,9 @@
 //! F_load(x) = F + k·(x − x0) + M·g·sin θ        [N], positive when it opposes +x motion
 //! ```
 //!
-//! F constant force [N] (`load.force`); k spring stiffness [N/m] (`load.spring_stiffness`),
-//! x0 the position where the spring is relaxed [m] (`load.spring_position`); M moving mass
-//! [kg]; g = 9.80665 m/s² (standard gravity); θ inclination of the axis [rad]
+//! F constant force \[N\] (`load.force`); k spring stiffness [N/m] (`load.spring_stiffness`),
+//! x0 the position where the spring is relaxed \[m\] (`load.spring_position`); M moving mass
+//! \[kg\]; g = 9.80665 m/s² (standard gravity); θ inclination of the axis \[rad\]
 //! (`load.inclination`, θ > 0 when +x points uphill). With k = 0 and θ = 0 (the defaults) this
 //! is the paper's constant F_load, bit for bit.
 
@@ -15,7 +15,7 @@ use crate::params::Load;
 /// Standard acceleration of gravity, g [m/s²] (CGPM 1901).
 pub const STANDARD_GRAVITY: f64 = 9.80665;
 
-/// External force on the piston at position `x` [m], F_load = F + k·(x − x0) + M·g·sin θ [N],
+/// External force on the piston at position `x` \[m\], F_load = F + k·(x − x0) + M·g·sin θ \[N\],
 /// positive when it opposes +x motion.
 #[inline]
 pub fn external_force(load: &Load, x: f64) -> f64 {
@@ -30,7 +30,7 @@ pub fn external_force(load: &Load, x: f64) -> f64 {
     f
 }
 
-/// Weight component along the axis, M·g·sin θ [N] (positive when it pulls toward −x).
+/// Weight component along the axis, M·g·sin θ \[N\] (positive when it pulls toward −x).
 #[inline]
 pub fn gravity_force(load: &Load) -> f64 {
     load.mass * STANDARD_GRAVITY * load.inclination.sin()

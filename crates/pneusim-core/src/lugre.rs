@@ -1,7 +1,7 @@
 //! LuGre friction (model-reference.md §19; Canudas de Wit, Olsson, Åström & Lischinsky,
 //! "A new model for control of systems with friction", IEEE TAC 40(3), 1995, eqs. 2–5).
 //!
-//! The contact is an average bristle of deflection z [m] (a state):
+//! The contact is an average bristle of deflection z \[m\] (a state):
 //!
 //! ```text
 //! dz/dt = v − σ0·|v|·z/g(v)
@@ -11,7 +11,7 @@
 //!
 //! v piston velocity [m/s]; σ0 bristle stiffness [N/m] (`load.bristle_stiffness`); σ1 bristle
 //! damping [N·s/m] (`load.bristle_damping`); c_v viscous coefficient [N·s/m]; F_C Coulomb,
-//! F_S static friction [N]; v_st Stribeck velocity [m/s] (the keys of the Stribeck law).
+//! F_S static friction \[N\]; v_st Stribeck velocity [m/s] (the keys of the Stribeck law).
 //! Canudas de Wit et al. write g with σ0 pulled out (σ0·g(v) there is g(v) here).
 //!
 //! At constant sliding velocity z tends to g(v)·sgn(v)/σ0 and F_f to g(v)·sgn(v) + c_v·v: the
@@ -27,20 +27,20 @@
 use crate::error::InvalidParameter;
 use crate::params::{FrictionModel, Load, Scenario};
 
-/// g(v) = F_C + (F_S − F_C)·exp(−(v/v_st)²) [N].
+/// g(v) = F_C + (F_S − F_C)·exp(−(v/v_st)²) \[N\].
 #[inline]
 pub fn stribeck_level(v: f64, load: &Load) -> f64 {
     let r = v / load.stribeck_velocity;
     load.coulomb_friction + (load.static_friction - load.coulomb_friction) * (-r * r).exp()
 }
 
-/// dz/dt = v − σ0·|v|·z/g(v) [m/s] at velocity `v` [m/s] and bristle deflection `z` [m].
+/// dz/dt = v − σ0·|v|·z/g(v) [m/s] at velocity `v` [m/s] and bristle deflection `z` \[m\].
 #[inline]
 pub fn bristle_rate(v: f64, z: f64, load: &Load) -> f64 {
     v - load.bristle_stiffness * v.abs() * z / stribeck_level(v, load)
 }
 
-/// (F_f, dz/dt): the friction force F_f = σ0·z + σ1·dz/dt + c_v·v [N] and the bristle rate.
+/// (F_f, dz/dt): the friction force F_f = σ0·z + σ1·dz/dt + c_v·v \[N\] and the bristle rate.
 #[inline]
 pub fn friction(v: f64, z: f64, load: &Load) -> (f64, f64) {
     let dz = bristle_rate(v, z, load);

@@ -25,8 +25,8 @@ pub struct ChamberFlows {
     pub leakage: f64,
 }
 
-/// Cylinder force F_c = p1·A1 − p2·A2 [N] for chamber pressures p1, p2 [Pa] and effective
-/// piston areas A1, A2 [m²] (model-reference.md §17.1). With equal areas (rodless) it is
+/// Cylinder force F_c = p1·A1 − p2·A2 \[N\] for chamber pressures p1, p2 \[Pa\] and effective
+/// piston areas A1, A2 \[m²\] (model-reference.md §17.1). With equal areas (rodless) it is
 /// computed as (p1 − p2)·A, the paper's form, so the default stays bit for bit.
 #[inline]
 pub fn cylinder_force(p1: f64, p2: f64, a1: f64, a2: f64) -> f64 {
@@ -49,7 +49,7 @@ pub enum FlowLaw {
 
 impl FlowLaw {
     /// Signed mass flow from u to d through a path of opening fraction `opening` ∈ [0, 1],
-    /// upstream temperature `temperature` [K].
+    /// upstream temperature `temperature` \[K\].
     #[inline]
     pub fn mass_flow(&self, p_up: f64, p_down: f64, opening: f64, temperature: f64) -> f64 {
         self.mass_flow_in(Regime::of(p_up, p_down, self.boundaries()), p_up, p_down, opening, temperature)
@@ -126,10 +126,10 @@ impl ChamberInflows {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TimeScales {
     /// Period 2π/ω of the piston on the air in its chambers, at the stop where it is shortest,
-    /// both chambers at supply pressure: ω² = (A1²/V1 + A2²/V2)·ps/M [s].
+    /// both chambers at supply pressure: ω² = (A1²/V1 + A2²/V2)·ps/M \[s\].
     pub air_spring_period: f64,
     /// Time the fully open valve takes to fill the smaller dead volume from exhaust to supply
-    /// pressure at its largest (choked) flow [s].
+    /// pressure at its largest (choked) flow \[s\].
     pub fill_time: f64,
 }
 
@@ -146,11 +146,11 @@ pub struct Actuator {
     pub cushion: crate::cushion::Cushion,
     /// Tubes between valve and chambers, if `tube.length` > 0 ([`crate::tube`]).
     pub tube: Option<crate::tube::Tube>,
-    /// Piston area, A [m²].
+    /// Piston area, A \[m²\].
     pub area: f64,
-    /// Effective area of chamber 1, A1 [m²] (A, or A − A_r with the rod on side 1; §17.1).
+    /// Effective area of chamber 1, A1 \[m²\] (A, or A − A_r with the rod on side 1; §17.1).
     pub area_1: f64,
-    /// Effective area of chamber 2, A2 [m²] (A − A_r with the rod on side 2, else A).
+    /// Effective area of chamber 2, A2 \[m²\] (A − A_r with the rod on side 2, else A).
     pub area_2: f64,
     /// R·T [J/kg].
     pub(crate) rt: f64,
@@ -227,7 +227,7 @@ impl Actuator {
     }
 
     /// Heat-transfer wall areas of the chambers on the energy level (MODEL.md §13),
-    /// A_w,1 = 2A1 + π·D·(x + V01/A1), A_w,2 = 2A2 + π·D·(L − x + V02/A2) [m²]: the two end
+    /// A_w,1 = 2A1 + π·D·(x + V01/A1), A_w,2 = 2A2 + π·D·(L − x + V02/A2) \[m²\]: the two end
     /// faces and the barrel over the chamber's length, dead volume included. dA_w,1/dx = π·D =
     /// −dA_w,2/dx.
     #[inline]
@@ -241,7 +241,7 @@ impl Actuator {
         )
     }
 
-    /// Chamber volumes V1 = V01 + A1·x, V2 = V02 + A2·(L − x) [m³] (A1 = A2 = A rodless).
+    /// Chamber volumes V1 = V01 + A1·x, V2 = V02 + A2·(L − x) \[m³\] (A1 = A2 = A rodless).
     #[inline]
     pub fn volumes(&self, x: f64) -> (f64, f64) {
         let c = &self.params.cylinder;
@@ -271,19 +271,19 @@ impl Actuator {
         }
     }
 
-    /// Air masses m_i = p_i·V_i/(R·T) in the chambers [kg].
+    /// Air masses m_i = p_i·V_i/(R·T) in the chambers \[kg\].
     pub fn masses(&self, s: &State) -> (f64, f64) {
         let (v1, v2) = self.volumes(s.x);
         (s.p1 * v1 / self.rt, s.p2 * v2 / self.rt)
     }
 
-    /// Cylinder force F_c = p1·A1 − p2·A2 [N] ([`cylinder_force`]).
+    /// Cylinder force F_c = p1·A1 − p2·A2 \[N\] ([`cylinder_force`]).
     #[inline]
     pub fn cylinder_force(&self, s: &State) -> f64 {
         cylinder_force(s.p1, s.p2, self.area_1, self.area_2)
     }
 
-    /// Net force on the piston before friction, F_net = F_c − F_load(x) [N], with
+    /// Net force on the piston before friction, F_net = F_c − F_load(x) \[N\], with
     /// F_load(x) = F + k·(x − x0) + M·g·sin θ ([`crate::load::external_force`], model-reference.md §15.2).
     /// The one place the motion equation and the release rules take F_net from.
     #[inline]
@@ -291,13 +291,13 @@ impl Actuator {
         self.cylinder_force(s) - crate::load::external_force(&self.params.load, s.x)
     }
 
-    /// The force table's F_tab(t) [N] (model-reference.md §17.3; 0 without a table).
+    /// The force table's F_tab(t) \[N\] (model-reference.md §17.3; 0 without a table).
     #[inline]
     pub fn table_force(&self, t: f64) -> f64 {
         self.params.load.force_table.value(t)
     }
 
-    /// F_net at time `t` [s]: [`Actuator::net_force`] − F_tab(t) (model-reference.md §17.3);
+    /// F_net at time `t` \[s\]: [`Actuator::net_force`] − F_tab(t) (model-reference.md §17.3);
     /// exactly `net_force` without a force table. The release rules take F_net from here.
     #[inline]
     pub fn net_force_at(&self, s: &State, t: f64) -> f64 {
@@ -308,7 +308,7 @@ impl Actuator {
         }
     }
 
-    /// Friction F_f(v) [N] of the law `load.friction_model` ([`crate::friction`]):
+    /// Friction F_f(v) \[N\] of the law `load.friction_model` ([`crate::friction`]):
     /// smooth, c_v·v + F_C·tanh(v/v_s) (MODEL.md §6); stribeck, sliding in the direction of v
     /// (only the viscous part at v = 0, where the stuck mode's reaction takes over).
     #[inline]
@@ -323,7 +323,7 @@ impl Actuator {
         self.friction_sliding(v, direction)
     }
 
-    /// Friction F_f(v) [N] while sliding in direction `direction` (±1; used by the Stribeck
+    /// Friction F_f(v) \[N\] while sliding in direction `direction` (±1; used by the Stribeck
     /// law only, whose Coulomb part has the sign of the sliding phase, not of v, so that it is
     /// smooth through v = 0 inside a solver step).
     #[inline]
@@ -358,7 +358,7 @@ impl Actuator {
 
     /// The force |F_net| must exceed to release a piston resting at a stop or stuck:
     /// F_C with the smooth law (the paper's rule, MODEL.md §6), F_S with the Stribeck law
-    /// (static friction holds a resting piston, model-reference.md §15.3) [N].
+    /// (static friction holds a resting piston, model-reference.md §15.3) \[N\].
     #[inline]
     pub fn breakaway_force(&self) -> f64 {
         let l = &self.params.load;
@@ -633,7 +633,7 @@ impl Actuator {
     }
 
     /// Whether [`Actuator::jacobian`] is exact for this actuator (isothermal or polytropic
-    /// level with the orifice law on the paper's four states, [`crate::isothermal`]);
+    /// level with the orifice law on the paper's four states, the crate's `isothermal` module);
     /// otherwise the solver uses finite differences.
     pub fn has_analytic_jacobian(&self) -> bool {
         self.paper_law.is_some()

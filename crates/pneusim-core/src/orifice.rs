@@ -72,8 +72,8 @@ impl OrificeLaw {
         Boundaries { critical: self.constants.critical_ratio, laminar: self.laminar_ratio }
     }
 
-    /// Signed mass flow from node u to node d [kg/s] through geometric area `area` [m²],
-    /// node pressures `p_up`, `p_down` [Pa], upstream gas temperature `temperature` [K] of the
+    /// Signed mass flow from node u to node d [kg/s] through geometric area `area` \[m²\],
+    /// node pressures `p_up`, `p_down` \[Pa\], upstream gas temperature `temperature` \[K\] of the
     /// actual flow direction. Positive when p_up > p_down.
     #[inline]
     pub fn mass_flow(&self, p_up: f64, p_down: f64, area: f64, temperature: f64) -> f64 {
@@ -91,7 +91,7 @@ impl OrificeLaw {
     }
 
     /// c = Cq·a/√T, so that q = c·φ ([`OrificeLaw::unit_flow`]): the factor of the flow
-    /// through area `area` [m²] at upstream temperature `temperature` [K] that does not depend
+    /// through area `area` \[m²\] at upstream temperature `temperature` \[K\] that does not depend
     /// on the pressures.
     #[inline]
     pub fn coefficient(&self, area: f64, temperature: f64) -> f64 {

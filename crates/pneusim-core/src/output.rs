@@ -7,7 +7,7 @@ use crate::model::{Layout, State};
 /// The output instants t_k = k·Δ for k = `next` … `last` not yet sampled.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct OutputGrid {
-    /// Spacing Δ [s].
+    /// Spacing Δ \[s\].
     pub interval: f64,
     /// Index of the next instant to sample.
     pub next: usize,
@@ -80,7 +80,7 @@ impl OutputGrid {
 pub struct Segment {
     /// Indices k of the instants.
     pub instants: std::ops::Range<usize>,
-    /// Δ [s].
+    /// Δ \[s\].
     pub interval: f64,
     /// At a stop: the position x it pins (v is then 0).
     pub pinned: Option<f64>,

@@ -13,7 +13,7 @@ pub struct Gas {
     pub gas_constant: f64,
     /// Ratio of specific heats, γ [–].
     pub heat_capacity_ratio: f64,
-    /// Gas temperature of supply, atmosphere and (isothermal level) chambers, T [K].
+    /// Gas temperature of supply, atmosphere and (isothermal level) chambers, T \[K\].
     pub temperature: f64,
     /// Dynamic viscosity, μ [Pa·s].
     pub viscosity: f64,
@@ -34,7 +34,7 @@ pub struct Sources {
 pub struct ValveParams {
     /// Flow law of the four paths.
     pub flow_model: FlowModel,
-    /// Geometric area of one fully open path, a_max [m²].
+    /// Geometric area of one fully open path, a_max \[m²\].
     pub max_area: f64,
     /// Discharge coefficient, Cq [–].
     pub discharge_coefficient: f64,
@@ -53,14 +53,14 @@ pub struct ValveParams {
     pub nominal_flow: f64,
     /// Spool dynamics: ideal (openings follow the command at once) or second order.
     pub dynamics: ValveDynamics,
-    /// Undamped natural frequency of the spool, f_n [Hz] (ω_n = 2π·f_n; second order only).
+    /// Undamped natural frequency of the spool, f_n \[Hz\] (ω_n = 2π·f_n; second order only).
     pub natural_frequency: f64,
     /// Damping ratio of the spool, ζ [–] (second order only).
     pub damping_ratio: f64,
     /// Overlap of the spool lands, o [–] as a fraction of the half stroke: > 0 overlap (dead
     /// band |s| ≤ o), < 0 underlap (every path partly open at the centre).
     pub overlap: f64,
-    /// Leakage area open on every path whatever the spool position, a_L [m²] (the flow
+    /// Leakage area open on every path whatever the spool position, a_L \[m²\] (the flow
     /// law sees the fraction a_L/a_max, also with ISO 6358).
     pub centre_leakage_area: f64,
     /// Largest spool speed, ṡ_max [1/s] (normalised strokes per second; second order only;
@@ -86,13 +86,13 @@ impl ValveParams {
 /// chamber (model-reference.md §17.1).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Cylinder {
-    /// Piston diameter, D [m].
+    /// Piston diameter, D \[m\].
     pub bore: f64,
-    /// Stroke, L [m].
+    /// Stroke, L \[m\].
     pub stroke: f64,
-    /// Dead volume of chamber 1, V01 [m³].
+    /// Dead volume of chamber 1, V01 \[m³\].
     pub dead_volume_1: f64,
-    /// Dead volume of chamber 2, V02 [m³].
+    /// Dead volume of chamber 2, V02 \[m³\].
     pub dead_volume_2: f64,
     /// Coefficient of restitution of the end stops, e [–] in [0, 1]: at impact v → −e·v
     /// (model-reference.md §15.1); 0 is the paper's inelastic stop.
@@ -100,28 +100,28 @@ pub struct Cylinder {
     /// Smallest rebound speed, v_min [m/s]: an impact whose rebound e·|v| is below it ends
     /// the bouncing and the piston rests at the stop (model-reference.md §15.1).
     pub min_rebound_velocity: f64,
-    /// Piston rod diameter, d [m]; 0 = rodless (both piston faces of area A).
+    /// Piston rod diameter, d \[m\]; 0 = rodless (both piston faces of area A).
     pub rod_diameter: f64,
     /// Chamber the piston rod passes through (model-reference.md §17.1).
     pub rod_side: RodSide,
-    /// End-position cushion length, l_c [m]; 0 = no cushioning (model-reference.md §17.4).
+    /// End-position cushion length, l_c \[m\]; 0 = no cushioning (model-reference.md §17.4).
     pub cushion_length: f64,
-    /// Area of the cushion throttle, a_c [m²] (model-reference.md §17.4).
+    /// Area of the cushion throttle, a_c \[m²\] (model-reference.md §17.4).
     pub cushion_throttle_area: f64,
 }
 
 impl Cylinder {
-    /// Piston area, A = π·D²/4 [m²].
+    /// Piston area, A = π·D²/4 \[m²\].
     pub fn area(&self) -> f64 {
         std::f64::consts::PI * self.bore * self.bore / 4.0
     }
 
-    /// Rod cross-section, A_r = π·d²/4 [m²].
+    /// Rod cross-section, A_r = π·d²/4 \[m²\].
     pub fn rod_area(&self) -> f64 {
         std::f64::consts::PI * self.rod_diameter * self.rod_diameter / 4.0
     }
 
-    /// Effective piston areas (A1, A2) [m²]: A on the rodless side, A − A_r on the rod side
+    /// Effective piston areas (A1, A2) \[m²\]: A on the rodless side, A − A_r on the rod side
     /// (model-reference.md §17.1). With d = 0 both are exactly A.
     pub fn areas(&self) -> (f64, f64) {
         let (a, rod) = (self.area(), self.rod_area());
@@ -135,29 +135,29 @@ impl Cylinder {
 /// Moving mass, friction and external force (MODEL.md §6).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Load {
-    /// Moving mass, M [kg].
+    /// Moving mass, M \[kg\].
     pub mass: f64,
     /// Viscous friction coefficient, c_v [N·s/m].
     pub viscous_friction: f64,
-    /// Coulomb friction force, F_C [N]; also the break-away force at an end stop.
+    /// Coulomb friction force, F_C \[N\]; also the break-away force at an end stop.
     pub coulomb_friction: f64,
     /// Velocity scale of the tanh-smoothed Coulomb friction, v_s [m/s].
     pub coulomb_smoothing_velocity: f64,
-    /// Constant external force, F [N], positive when it opposes +x motion.
+    /// Constant external force, F \[N\], positive when it opposes +x motion.
     pub force: f64,
     /// Stiffness of an external spring, k [N/m]; it adds k·(x − x0) to F_load (model-reference.md §15.2).
     pub spring_stiffness: f64,
-    /// Position at which the external spring is relaxed, x0 [m].
+    /// Position at which the external spring is relaxed, x0 \[m\].
     pub spring_position: f64,
-    /// Inclination of the axis, θ [rad], positive when +x points uphill; gravity adds
+    /// Inclination of the axis, θ \[rad\], positive when +x points uphill; gravity adds
     /// M·g·sin θ to F_load (model-reference.md §15.2).
     pub inclination: f64,
-    /// External force as a function of time, F_tab(t) [N], added to F_load
+    /// External force as a function of time, F_tab(t) \[N\], added to F_load
     /// (model-reference.md §17.3); empty (0) by default.
     pub force_table: crate::force_table::ForceTable,
     /// Friction law (MODEL.md §6, §15.3).
     pub friction_model: FrictionModel,
-    /// Static (break-away) friction force, F_S [N], ≥ F_C (friction_model = stribeck).
+    /// Static (break-away) friction force, F_S \[N\], ≥ F_C (friction_model = stribeck).
     pub static_friction: f64,
     /// Stribeck velocity, v_st [m/s] (friction_model = stribeck or lugre).
     pub stribeck_velocity: f64,
@@ -170,9 +170,9 @@ pub struct Load {
 /// Tubes between the valve and each chamber (model-reference.md §18, [`crate::tube`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Tube {
-    /// Tube length, L_t [m]; 0 = no tube (the valve feeds the chambers directly).
+    /// Tube length, L_t \[m\]; 0 = no tube (the valve feeds the chambers directly).
     pub length: f64,
-    /// Inner diameter, d_t [m].
+    /// Inner diameter, d_t \[m\].
     pub inner_diameter: f64,
     /// Darcy friction factor of the turbulent part of the tube resistance, f_T [–].
     pub friction_factor: f64,
@@ -181,9 +181,9 @@ pub struct Tube {
 /// Laminar leakage across the piston (MODEL.md §5).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Leakage {
-    /// Radial gap height, h [m]; 0 switches leakage off.
+    /// Radial gap height, h \[m\]; 0 switches leakage off.
     pub gap: f64,
-    /// Axial seal length, l_s [m].
+    /// Axial seal length, l_s \[m\].
     pub seal_length: f64,
 }
 
@@ -203,7 +203,7 @@ pub struct ActuatorParams {
 /// Initial state of a scenario.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Initial {
-    /// Piston position, x(0) [m], in [0, L].
+    /// Piston position, x(0) \[m\], in [0, L].
     pub position: f64,
     /// Piston velocity, v(0) [m/s].
     pub velocity: f64,
@@ -211,9 +211,9 @@ pub struct Initial {
     pub p1: f64,
     /// Pressure in chamber 2, p2(0) [Pa, absolute].
     pub p2: f64,
-    /// Air temperature in chamber 1, T1(0) [K] (energy level).
+    /// Air temperature in chamber 1, T1(0) \[K\] (energy level).
     pub t1: f64,
-    /// Air temperature in chamber 2, T2(0) [K] (energy level).
+    /// Air temperature in chamber 2, T2(0) \[K\] (energy level).
     pub t2: f64,
 }
 
@@ -341,16 +341,16 @@ pub struct Thermodynamics {
     pub alpha_volume: f64,
     /// Wall heat transfer coefficient, h_w [W/(m²·K)] (energy level).
     pub heat_transfer_coefficient: f64,
-    /// Wall temperature, T_w [K] (energy level).
+    /// Wall temperature, T_w \[K\] (energy level).
     pub wall_temperature: f64,
 }
 
 /// Run settings of a scenario.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SimulationSettings {
-    /// Simulated time span [s].
+    /// Simulated time span \[s\].
     pub duration: f64,
-    /// Output sample spacing, Δ [s].
+    /// Output sample spacing, Δ \[s\].
     pub output_interval: f64,
     /// Relative tolerance of the local error test [–].
     pub rtol: f64,
@@ -366,11 +366,11 @@ pub struct SimulationSettings {
 /// What makes a command fire (MODEL.md §7).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Trigger {
-    /// At time t [s].
+    /// At time t \[s\].
     Time(f64),
-    /// The first time x ≥ X [m].
+    /// The first time x ≥ X \[m\].
     PositionAbove(f64),
-    /// The first time x ≤ X [m].
+    /// The first time x ≤ X \[m\].
     PositionBelow(f64),
 }
 

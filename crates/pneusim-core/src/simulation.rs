@@ -110,9 +110,9 @@ pub struct Simulation {
 /// as a 1 % opening fills a chamber) makes δt large.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ReleaseTiming {
-    /// Time of the release [s].
+    /// Time of the release \[s\].
     pub t: f64,
-    /// δt, at the simulation's tolerances [s].
+    /// δt, at the simulation's tolerances \[s\].
     pub time_bound: f64,
     /// a·δt [m/s].
     pub velocity_bound: f64,
@@ -212,7 +212,7 @@ impl Simulation {
         self.release_timing
     }
 
-    /// Current time [s].
+    /// Current time \[s\].
     pub fn time(&self) -> f64 {
         self.engine.t()
     }

@@ -28,7 +28,7 @@
 //! s̈ = ω_n²·(u − s) − 2ζ·ω_n·ṡ,      ω_n = 2π·f_n
 //! ```
 //!
-//! u ∈ [−1, 1] the spool command, f_n [Hz] the natural frequency (`valve.natural_frequency`),
+//! u ∈ [−1, 1] the spool command, f_n \[Hz\] the natural frequency (`valve.natural_frequency`),
 //! ζ [–] the damping ratio (`valve.damping_ratio`). A step of u from 0 to U < 1 gives, for
 //! ζ < 1, the overshoot U·exp(−πζ/√(1 − ζ²)) at the peak time t_p = π/(ω_n·√(1 − ζ²)). For
 //! ζ = 1/√2 the −3 dB bandwidth of this filter is ω_n, so with ζ ≈ 0.7 f_n is the datasheet's
@@ -185,7 +185,7 @@ pub fn rate_limited(a: f64, push: f64, rate: f64, max_rate: f64) -> f64 {
     }
 }
 
-/// Lowest and highest command voltage of an MPYE-class valve [V].
+/// Lowest and highest command voltage of an MPYE-class valve \[V\].
 pub const VOLTAGE_RANGE: (f64, f64) = (0.0, 10.0);
 
 /// Spool command u = (V − 5 V)/5 V of a command voltage V ∈ [0, 10] V (Festo MPYE

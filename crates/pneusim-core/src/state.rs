@@ -14,7 +14,7 @@
 /// temperature T.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct State {
-    /// Piston position, x [m]; 0 at the left stop, L at the right.
+    /// Piston position, x \[m\]; 0 at the left stop, L at the right.
     pub x: f64,
     /// Piston velocity, v = dx/dt [m/s].
     pub v: f64,
@@ -22,9 +22,9 @@ pub struct State {
     pub p1: f64,
     /// Pressure in chamber 2, p2 [Pa, absolute].
     pub p2: f64,
-    /// Temperature of the air in chamber 1, T1 [K].
+    /// Temperature of the air in chamber 1, T1 \[K\].
     pub t1: f64,
-    /// Temperature of the air in chamber 2, T2 [K].
+    /// Temperature of the air in chamber 2, T2 \[K\].
     pub t2: f64,
     /// Normalised spool position, s [–]: 0 centre, ±1 the ends of the stroke (second-order
     /// valve dynamics; 0 otherwise).
@@ -37,7 +37,7 @@ pub struct State {
     /// Pressure of the tube node feeding chamber 2, p_t2 [Pa, absolute] (tubes only; p2
     /// otherwise).
     pub tube_p2: f64,
-    /// Bristle deflection of the LuGre friction, z [m] (friction_model = lugre; 0 otherwise).
+    /// Bristle deflection of the LuGre friction, z \[m\] (friction_model = lugre; 0 otherwise).
     pub bristle: f64,
 }
 

@@ -49,7 +49,7 @@ use crate::valve::Openings;
 /// The tube of each side, with its constants precomputed.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Tube {
-    /// Volume of one tube, V_t = π·d_t²·L_t/4 [m³].
+    /// Volume of one tube, V_t = π·d_t²·L_t/4 \[m³\].
     pub volume: f64,
     /// Laminar resistance, a = 128·μ·L_t/(π·d_t⁴) [1/(m·s)].
     pub laminar: f64,
@@ -116,7 +116,7 @@ impl Tube {
         (k * (v1 - self.mass_flow(s.tube_p1, s.p1)), k * (v2 - self.mass_flow(s.tube_p2, s.p2)))
     }
 
-    /// Air masses in the two tubes, p_t,i·V_t/(R·T) [kg].
+    /// Air masses in the two tubes, p_t,i·V_t/(R·T) \[kg\].
     pub fn masses(&self, s: &State) -> (f64, f64) {
         (s.tube_p1 * self.volume / self.rt, s.tube_p2 * self.volume / self.rt)
     }
