@@ -1340,7 +1340,8 @@ mod tests {
         for (method, q) in [(Method::Rodas4, 4.0), (Method::Rodas5P, 5.0)] {
             let o = Options { method, ..Options::default() };
             let s = Rosenbrock::new(0.0, [1.0], Tolerances::uniform(1e-6, 1e-6), o);
-            let cut = |err: f64| 1e-3 / (err.powf(1.0 / q) / o.safety).clamp(1.0 / o.fac_max, 1.0 / o.fac_min);
+            let cut =
+                |err: f64| 1e-3 / (err.powf(1.0 / q) / o.safety).clamp(1.0 / o.fac_max, 1.0 / o.fac_min);
             // The error at which the cut reaches its limit 1/fac_min.
             let limit = (o.safety / o.fac_min).powf(q);
             for err in [1.5, 30.0, 0.9 * limit] {
@@ -1350,7 +1351,11 @@ mod tests {
                 }
             }
             for err in [1.01 * limit, 2e4] {
-                assert_eq!(s.size_after_rejection(1e-3, err, false), 1e-3 * o.fac_min, "{method:?} err {err}");
+                assert_eq!(
+                    s.size_after_rejection(1e-3, err, false),
+                    1e-3 * o.fac_min,
+                    "{method:?} err {err}"
+                );
                 assert_eq!(s.size_after_rejection(1e-3, err, true), 1e-4, "{method:?} err {err}");
             }
         }
