@@ -190,7 +190,7 @@ impl<const N: usize> OdeSystem<N> for Phase<'_> {
     /// Not inside the smoothed Coulomb friction's zone |v| ≤ 5·v_s ([`Phase::friction_zone_step`]),
     /// where F_f turns over within a few v_s.
     #[inline]
-    fn explicit_allowed(&self, _t: f64, y: &[f64; N], _f: &[f64; N]) -> bool {
+    fn explicit_allowed(&self, _t: f64, y: &[f64; N]) -> bool {
         self.mode != Mode::Free || self.friction_zone_edge().is_none_or(|edge| y[1].abs() > edge)
     }
 
@@ -802,7 +802,7 @@ mod tests {
         let mut s = Scenario::default();
         let edge = FRICTION_ZONE * s.params.load.coulomb_smoothing_velocity;
         let allowed = |s: &Scenario, mode, v| {
-            at(s, mode, (0.1, v, -30.0), |p, y, f| OdeSystem::<4>::explicit_allowed(p, 0.0, y, f))
+            at(s, mode, (0.1, v, -30.0), |p, y, _| OdeSystem::<4>::explicit_allowed(p, 0.0, y))
         };
         assert!(!allowed(&s, Mode::Free, 0.0) && !allowed(&s, Mode::Free, -edge));
         assert!(allowed(&s, Mode::Free, 1.01 * edge) && allowed(&s, Mode::Free, -2.0));

@@ -1027,6 +1027,10 @@ impl<const N: usize> Rosenbrock<N> {
         self.explicit_next = false;
         let t = self.t;
         let Some(mut h) = self.h_next else { return Ok(false) };
+        if !sys.explicit_allowed(t, &self.y) {
+            self.fsal = None;
+            return Ok(false);
+        }
         let f0 = match self.fsal.take() {
             Some(f) => f,
             None => {
@@ -1038,9 +1042,6 @@ impl<const N: usize> Rosenbrock<N> {
                 f
             }
         };
-        if !sys.explicit_allowed(t, &self.y, &f0) {
-            return Ok(false);
-        }
         let h_sys = sys.max_step(t, &self.y, &f0);
         for _ in 0..EXPLICIT_ATTEMPTS {
             let size = self.attempt_size(h, h_sys, t_end)?;

@@ -63,13 +63,14 @@ pub trait OdeSystem<const N: usize> {
         f64::INFINITY
     }
 
-    /// Whether a step from `(t, y)` (with `f = f(t, y)`) may be explicit
-    /// ([`Options::nonstiff_steps`](crate::Options)): `false` keeps it on the Rosenbrock
-    /// method, for a range of the state where the right-hand side turns sharply and an
-    /// explicit method's error estimate is the less reliable one. `true` (the default).
+    /// Whether a step from `(t, y)` may be explicit ([`Options::nonstiff_steps`](crate::Options)):
+    /// `false` keeps it on the Rosenbrock method, for a range of the state where the
+    /// right-hand side turns sharply and an explicit method's error estimate is the less
+    /// reliable one. `true` (the default). Asked before f(t, y) is evaluated, so that a
+    /// refusal costs no evaluation.
     #[inline]
-    fn explicit_allowed(&self, t: f64, y: &[f64; N], f: &[f64; N]) -> bool {
-        let _ = (t, y, f);
+    fn explicit_allowed(&self, t: f64, y: &[f64; N]) -> bool {
+        let _ = (t, y);
         true
     }
 }

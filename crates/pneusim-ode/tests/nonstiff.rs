@@ -137,7 +137,7 @@ fn a_system_can_keep_steps_on_the_rosenbrock_method() {
         fn rhs(&self, t: f64, y: &[f64; 4]) -> [f64; 4] {
             Kepler.rhs(t, y)
         }
-        fn explicit_allowed(&self, _t: f64, y: &[f64; 4], _f: &[f64; 4]) -> bool {
+        fn explicit_allowed(&self, _t: f64, y: &[f64; 4]) -> bool {
             y[1] <= 0.0
         }
     }
@@ -157,4 +157,44 @@ fn a_system_can_keep_steps_on_the_rosenbrock_method() {
     }
     println!("{upper} Rosenbrock steps from q2 > 0, {lower} explicit ones from q2 ≤ 0");
     assert!(upper > 0 && lower > 0);
+}
+
+#[test]
+fn a_refused_explicit_step_costs_no_evaluation() {
+    // Kepler with its analytic Jacobian, every explicit step refused: each step is RODAS4's,
+    // one evaluation with the Jacobian and five per attempt (and one for the starting-step
+    // estimate), though DOPRI5 is asked for most steps: the refusal comes before f.
+    struct Refusing {
+        calls: std::cell::Cell<usize>,
+        asked: std::cell::Cell<usize>,
+    }
+    impl OdeSystem<4> for Refusing {
+        fn rhs(&self, t: f64, y: &[f64; 4]) -> [f64; 4] {
+            self.calls.set(self.calls.get() + 1);
+            KeplerAnalytic.rhs(t, y)
+        }
+        fn jacobian(&self, t: f64, y: &[f64; 4], f: &[f64; 4]) -> [[f64; 4]; 4] {
+            KeplerAnalytic.jacobian(t, y, f)
+        }
+        fn explicit_allowed(&self, _t: f64, _y: &[f64; 4]) -> bool {
+            self.asked.set(self.asked.get() + 1);
+            false
+        }
+    }
+    let sys = Refusing { calls: Default::default(), asked: Default::default() };
+    let mut s = Rosenbrock::new(
+        0.0,
+        [1.0, 0.0, 0.0, 1.0],
+        Tolerances::uniform(1e-8, 1e-8),
+        switching(Method::Rodas4),
+    );
+    while s.t() < 10.0 {
+        s.step(&sys, 10.0).unwrap();
+    }
+    let st = s.stats();
+    println!("{st:?}, explicit steps asked for {} times", sys.asked.get());
+    assert_eq!(st.explicit_steps, 0);
+    assert!(2 * sys.asked.get() > st.accepted, "DOPRI5 asked for after most steps: {}", sys.asked.get());
+    assert_eq!(sys.calls.get(), st.rhs_evals);
+    assert_eq!(st.rhs_evals, 1 + 6 * st.accepted + 5 * st.rejected, "{st:?}");
 }
