@@ -266,15 +266,17 @@ fn run_says_when_a_release_asks_for_tighter_tolerances() {
 
 #[test]
 fn a_failed_run_exits_1_and_names_the_keys_that_make_it_stiff() {
-    // A piston of a microgram on the default air springs: allowed, but its period of about
-    // 1.2 µs (52 ms at the default 2 kg) takes the integrator's steps below the minimum.
+    // A piston of a tenth of a microgram on the default air springs: allowed, but its period
+    // of about 0.36 µs (52 ms at the default 2 kg) takes the integrator's steps below the
+    // minimum when it leaves the stop. (A microgram's run goes through: 1489 steps, within
+    // 9e-9 of SciPy's Radau at rtol = 1e-9.)
     let dir = tempfile::tempdir().unwrap();
-    let f = write(dir.path(), "light.toml", "[load]\nmass = \"1e-9 kg\"\n[[command]]\nt = 0\nu = 1.0\n");
+    let f = write(dir.path(), "light.toml", "[load]\nmass = \"1e-10 kg\"\n[[command]]\nt = 0\nu = 1.0\n");
     let out = dir.path().join("out");
     let o = pneusim(&["run", &f, "--out", out.to_str().unwrap(), "--no-plot"]);
     assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
     let err = stderr(&o);
-    assert!(err.contains("air-spring period of 1.15e-6 s") && err.contains("load.mass"), "{err}");
+    assert!(err.contains("air-spring period of 3.64e-7 s") && err.contains("load.mass"), "{err}");
     assert!(err.contains("dead-volume fill time of 3.00e-3 s") && err.contains("valve.max_area"), "{err}");
     assert!(!out.exists() || std::fs::read_dir(&out).unwrap().next().is_none(), "nothing written");
 }

@@ -114,6 +114,9 @@ golden! {
     release_light_piston_high_friction: "tools/reference/scenarios", 5e-5;
     exhaust_opened_after_quiet_phase: "tools/reference/scenarios", 5e-5;
     impact_small_dead_volume: "tools/reference/scenarios", 5e-5;
+    // A microgram piston (air-spring period 1.15 µs): it failed with the step size below the
+    // minimum at its release while every rejected first step shrank by a tenth.
+    microgram_piston: "tools/reference/scenarios", 1e-4;
     // MODEL.md §13–14: polytropic and energy levels, ISO 6358 flow (energy adds T1, T2).
     energy_adiabatic_closed_moving: "tools/reference/scenarios/levels", 1e-4;
     energy_fig3: "tools/reference/scenarios/levels", 1e-4;
