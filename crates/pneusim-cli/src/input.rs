@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use pneusim_core::error::Error as CoreError;
 use pneusim_core::model::{Actuator, TimeScales};
 use pneusim_core::params::Scenario;
-use pneusim_core::run::{RefinementCause, RunOutput, run};
+use pneusim_core::run::{RunOutput, run};
 use pneusim_scenario::ScenarioError;
 
 /// A scenario ready to run, with where it came from.
@@ -110,10 +110,14 @@ impl fmt::Display for Failure {
                         t.air_spring_period, t.fill_time
                     )?;
                 }
-                writeln!(
-                    f,
-                    "hint: a tighter simulation.rtol, a larger mass or dead volume may help; nothing was written"
-                )
+                if matches!(error, CoreError::RepeatFailed { .. }) {
+                    writeln!(f, "hint: a larger mass or dead volume may help; nothing was written")
+                } else {
+                    writeln!(
+                        f,
+                        "hint: a tighter simulation.rtol, a larger mass or dead volume may help; nothing was written"
+                    )
+                }
             }
             Failure::Io { path, error } => writeln!(f, "error: cannot write {}: {error}", path.display()),
             Failure::Plot(e) => writeln!(f, "error: {e}"),
@@ -187,23 +191,7 @@ pub fn run_all(inputs: &[Input]) -> Result<Vec<RunOutput>, Failure> {
             start.elapsed().as_secs_f64() * 1e3
         );
         if let Some(f) = &r.refinement {
-            let unit = r.trace.columns.iter().find(|c| c.name == f.column).map_or("", |c| c.unit);
-            let why = match f.cause {
-                RefinementCause::Range => format!(
-                    "{} varies by only {} {unit}",
-                    f.column,
-                    pneusim_core::parameters::short_number(f.range)
-                ),
-                RefinementCause::Release(timing) => format!(
-                    "v after the release at t = {} s depends on its timing, uncertain by {:.1e} s",
-                    pneusim_core::parameters::short_number(timing.t),
-                    timing.time_bound
-                ),
-            };
-            eprintln!(
-                "      {why}: repeated with rtol = {:.2e}, atol = {:.2e} to resolve {} to {:.0e} of its range",
-                f.rtol, f.atol, f.column, f.target
-            );
+            eprintln!("      {f}");
         }
         out.push(r);
     }

@@ -267,16 +267,23 @@ fn run_says_when_a_release_asks_for_tighter_tolerances() {
 #[test]
 fn a_failed_run_exits_1_and_names_the_keys_that_make_it_stiff() {
     // A piston of a tenth of a microgram on the default air springs: allowed, but its period
-    // of about 0.36 µs (52 ms at the default 2 kg) takes the integrator's steps below the
-    // minimum when it leaves the stop. (A microgram's run goes through: 1489 steps, within
-    // 9e-9 of SciPy's Radau at rtol = 1e-9.)
+    // of about 0.36 µs (52 ms at the default 2 kg) makes its velocity after the release depend
+    // on the release's timing, and the repeat at rtol = 1e-10 that resolves it takes the
+    // integrator's steps below the minimum when the piston leaves the stop. (A microgram's
+    // run goes through: 1489 steps, within 9e-9 of SciPy's Radau at rtol = 1e-9.)
     let dir = tempfile::tempdir().unwrap();
     let f = write(dir.path(), "light.toml", "[load]\nmass = \"1e-10 kg\"\n[[command]]\nt = 0\nu = 1.0\n");
     let out = dir.path().join("out");
     let o = pneusim(&["run", &f, "--out", out.to_str().unwrap(), "--no-plot"]);
     assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
     let err = stderr(&o);
+    assert!(
+        err.contains("the run went through at the scenario's tolerances, but v after the release")
+            && err.contains("its repeat with rtol = 1.00e-10, atol = 1.00e-10 failed: integration failed"),
+        "{err}"
+    );
     assert!(err.contains("air-spring period of 3.64e-7 s") && err.contains("load.mass"), "{err}");
+    assert!(!err.contains("a tighter simulation.rtol"), "{err}");
     assert!(err.contains("dead-volume fill time of 3.00e-3 s") && err.contains("valve.max_area"), "{err}");
     assert!(!out.exists() || std::fs::read_dir(&out).unwrap().next().is_none(), "nothing written");
 }

@@ -29,6 +29,16 @@ pub enum Error {
     /// Too many steps for the requested span.
     #[error("integration failed at t = {t} s: more than {max_steps} steps")]
     TooManySteps { t: f64, max_steps: usize },
+    /// The run went through at the scenario's tolerances, but a column was not resolved to
+    /// MODEL.md §8's share of its range, and its repeat at tighter tolerances failed.
+    #[error(
+        "the run went through at the scenario's tolerances, but {}; its repeat with rtol = {:.2e}, \
+         atol = {:.2e} failed: {source}",
+        refinement.reason(),
+        refinement.rtol,
+        refinement.atol
+    )]
+    RepeatFailed { refinement: Box<crate::run::Refinement>, source: Box<Error> },
     /// A stepping-API call asked to go back in time.
     #[error("cannot advance to t = {target} s: the simulation is already at t = {now} s")]
     TimeNotIncreasing { now: f64, target: f64 },

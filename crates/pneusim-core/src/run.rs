@@ -47,8 +47,10 @@ pub struct Refinement {
     pub cause: RefinementCause,
     /// The column that asked for the tightest tolerance.
     pub column: &'static str,
-    /// Its range in the first run [its unit].
+    /// Its range in the first run \[its unit\].
     pub range: f64,
+    /// The column's unit.
+    pub unit: &'static str,
     /// The tolerances of the repeated run.
     pub rtol: f64,
     /// Absolute tolerance of the repeated run (relative to each state's scale).
@@ -56,6 +58,42 @@ pub struct Refinement {
     /// The accuracy aimed at, as a fraction of the column's range: [`RANGE_ACCURACY_PER_RTOL`]
     /// times the scenario's rtol (1e-4 at the default).
     pub target: f64,
+}
+
+impl Refinement {
+    /// Why the run was repeated: "p2 varies by only 194.0 Pa", "v after the release at
+    /// t = 0.4686 s depends on its timing, uncertain by 3.2e-8 s".
+    pub fn reason(&self) -> String {
+        match self.cause {
+            RefinementCause::Range => format!(
+                "{} varies by only {} {}",
+                self.column,
+                crate::parameters::short_number(self.range),
+                self.unit
+            ),
+            RefinementCause::Release(timing) => format!(
+                "v after the release at t = {} s depends on its timing, uncertain by {:.1e} s",
+                crate::parameters::short_number(timing.t),
+                timing.time_bound
+            ),
+        }
+    }
+}
+
+impl std::fmt::Display for Refinement {
+    /// The reason and the repeat: "…: repeated with rtol = 9.36e-8, atol = 9.36e-8 to resolve
+    /// p1 to 1e-4 of its range".
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "{}: repeated with rtol = {:.2e}, atol = {:.2e} to resolve {} to {:.0e} of its range",
+            self.reason(),
+            self.rtol,
+            self.atol,
+            self.column,
+            self.target
+        )
+    }
 }
 
 /// Why a run was repeated ([`Refinement`]).
@@ -123,9 +161,17 @@ pub fn run(scenario: &Scenario) -> Result<RunOutput, Error> {
     }
     let target = RANGE_ACCURACY_PER_RTOL * rtol;
     let (rtol, atol) = (rtol * factor, atol * factor);
-    let (mut out, _, _) = run_with(scenario, rtol, atol)?;
-    out.refinement = Some(Refinement { cause, column, range, rtol, atol, target });
-    Ok(out)
+    let unit = first.trace.columns.iter().find(|c| c.name == column).map_or("", |c| c.unit);
+    let refinement = Refinement { cause, column, range, unit, rtol, atol, target };
+    match run_with(scenario, rtol, atol) {
+        Ok((mut out, _, _)) => {
+            out.refinement = Some(refinement);
+            Ok(out)
+        }
+        Err(source) => {
+            Err(Error::RepeatFailed { refinement: Box::new(refinement), source: Box::new(source) })
+        }
+    }
 }
 
 /// The factor f < 1 for rtol and atol that would bring each column's error bound below
