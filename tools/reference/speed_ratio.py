@@ -5,16 +5,21 @@
 
 For each preset of `scenarios/paper/`, takes `--pairs` interleaved pairs: one run of this
 directory's reference implementation (`solve_ivp(LSODA, rtol=1e-6)`, integration and sampling
-of the output grid, in this process) and one `pneusim bench --runs 20 --seconds 0` (the median
-of 20 whole runs). Interleaving matters on shared machines, where the speed of both drifts by
-tens of per cent within minutes, and SciPy's more than pneusim's. Prints, per preset, the median
-and 10th percentile of both and the ratio of the medians.
+of the output grid, in this process) and one `pneusim bench --runs 20 --seconds 0 --warmup 0`
+(the median of 20 whole runs). Interleaving matters on shared machines, where the speed of both
+drifts by tens of per cent within minutes. Both run on one processor (this process's affinity,
+which the `pneusim` processes inherit): a process that starts on a processor that was idle runs
+its first 50 ms to a second or more about 1.5× slower than afterwards (the processor's clock
+ramps up), and SciPy's loop keeps its own processor busy, so a `pneusim` process left to the
+scheduler was often timed on the other, idle one. Prints, per preset, the median and 10th
+percentile of both and the ratio of the medians.
 
 Without `--atol` SciPy gets the scaled atol of `pneusim_ref.py --time` (1e-6 × the stroke,
 1 m/s, p_s, p_s); with `--atol 1e-6`, solve_ivp's own default on every state in SI units.
 """
 
 import argparse
+import os
 import statistics
 import subprocess
 import sys
@@ -36,7 +41,7 @@ def quantile(xs, p):
 def bench(binary, scenario):
     """Median µs per run of 20 runs of `pneusim bench` on one scenario."""
     out = subprocess.run(
-        [str(binary), "bench", "--runs", "20", "--seconds", "0", str(scenario)],
+        [str(binary), "bench", "--runs", "20", "--seconds", "0", "--warmup", "0", str(scenario)],
         capture_output=True, text=True, check=True,
     ).stdout
     return float(out.split()[1])
@@ -52,6 +57,9 @@ def main():
         sys.exit(f"error: {a.pneusim} not found; build it with `cargo build --release`")
     if a.pairs < 1:
         sys.exit(f"error: --pairs {a.pairs}: at least 1")
+    # One processor for this process and the pneusim processes it starts (see above).
+    if hasattr(os, "sched_setaffinity"):
+        os.sched_setaffinity(0, {min(os.sched_getaffinity(0))})
     kw = ref.timing_options(atol_abs=a.atol)
     atol = f"atol={a.atol:g}" if a.atol is not None else "scaled atol"
     print(f"# SciPy LSODA rtol=1e-6, {atol}; {a.pairs} pairs per preset")

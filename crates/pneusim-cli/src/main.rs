@@ -90,8 +90,12 @@ enum Command {
         #[arg(long, default_value_t = 20)]
         runs: usize,
         /// Minimum total time per scenario [s].
-        #[arg(long, default_value_t = 0.5)]
+        #[arg(long, default_value_t = 0.5, value_parser = duration_seconds, allow_negative_numbers = true)]
         seconds: f64,
+        /// Untimed runs of the first scenario before any is timed [s]: a processor that was
+        /// idle may take up to a second to reach the clock it keeps under load.
+        #[arg(long, default_value_t = 1.0, value_parser = duration_seconds, value_name = "SECONDS", allow_negative_numbers = true)]
+        warmup: f64,
     },
 }
 
@@ -105,7 +109,7 @@ fn main() -> ExitCode {
             print!("{}", pneusim_scenario::scenario_reference_markdown());
             Ok(())
         }
-        Command::Bench { files, runs, seconds } => cmd_bench(&files, runs, seconds),
+        Command::Bench { files, runs, seconds, warmup } => cmd_bench(&files, runs, seconds, warmup),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -226,8 +230,20 @@ fn cmd_check(files: &[PathBuf]) -> Result<(), Failure> {
     Ok(())
 }
 
-fn cmd_bench(files: &[PathBuf], runs: usize, seconds: f64) -> Result<(), Failure> {
+/// A duration option in seconds: a finite number from 0 to an hour.
+fn duration_seconds(text: &str) -> Result<f64, String> {
+    match text.trim().parse::<f64>() {
+        Ok(s) if (0.0..=3600.0).contains(&s) => Ok(s),
+        _ => Err(format!("{text:?} is not allowed: expected a number of seconds from 0 to 3600")),
+    }
+}
+
+fn cmd_bench(files: &[PathBuf], runs: usize, seconds: f64, warmup: f64) -> Result<(), Failure> {
     let inputs = if files.is_empty() { input::presets()? } else { input::read_files(files)? };
+    if let Some(first) = inputs.first() {
+        pneusim_core::bench::warm_up(&first.scenario, warmup)
+            .map_err(|e| Failure::simulation(first.scenario.name.clone(), e, &first.scenario))?;
+    }
     for inp in &inputs {
         let r = pneusim_core::bench::time_scenario(&inp.scenario, runs.max(1), seconds)
             .map_err(|e| Failure::simulation(inp.scenario.name.clone(), e, &inp.scenario))?;

@@ -190,7 +190,7 @@ fn paper_writes_six_presets_and_report() {
 fn bench_prints_one_line_per_scenario() {
     let dir = tempfile::tempdir().unwrap();
     let f = write(dir.path(), "good.toml", GOOD);
-    let o = pneusim(&["bench", &f, "--runs", "3", "--seconds", "0"]);
+    let o = pneusim(&["bench", &f, "--runs", "3", "--seconds", "0", "--warmup", "0"]);
     assert!(o.status.success(), "{}", stderr(&o));
     let text = String::from_utf8_lossy(&o.stdout);
     let lines: Vec<&str> = text.lines().collect();
@@ -204,6 +204,21 @@ fn bench_prints_one_line_per_scenario() {
         "counts on stderr: {}",
         stderr(&o)
     );
+}
+
+#[test]
+fn bench_durations_must_be_seconds_from_0_to_an_hour() {
+    let dir = tempfile::tempdir().unwrap();
+    let f = write(dir.path(), "good.toml", GOOD);
+    for (option, value) in
+        [("--seconds", "nan"), ("--seconds", "inf"), ("--warmup", "-0.5"), ("--warmup", "1e9")]
+    {
+        let o = pneusim(&["bench", &f, "--runs", "1", option, value]);
+        assert_eq!(o.status.code(), Some(2), "{option} {value}: {}", stderr(&o));
+        let err = stderr(&o);
+        assert!(err.contains(option) && err.contains(value) && err.contains("from 0 to 3600"), "{err}");
+        assert!(o.stdout.is_empty(), "nothing timed: {}", String::from_utf8_lossy(&o.stdout));
+    }
 }
 
 #[test]

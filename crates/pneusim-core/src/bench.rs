@@ -17,6 +17,20 @@ pub struct BenchResult {
     pub steps: usize,
 }
 
+/// Runs `scenario` untimed for `seconds` (at least once): before the first timing of a
+/// benchmark, so that the processor has reached the clock it keeps under load. On the 2-core
+/// virtual machine of the README, a process that starts after the machine was idle runs its
+/// first 50 ms to more than a second about 1.5× slower than it does afterwards.
+pub fn warm_up(scenario: &Scenario, seconds: f64) -> Result<(), Error> {
+    let start = Instant::now();
+    loop {
+        drop(std::hint::black_box(run(std::hint::black_box(scenario))?));
+        if start.elapsed().as_secs_f64() >= seconds {
+            return Ok(());
+        }
+    }
+}
+
 /// Runs `scenario` at least `min_runs` times and for at least `min_seconds`, after one
 /// untimed warm-up run, and returns the median.
 pub fn time_scenario(scenario: &Scenario, min_runs: usize, min_seconds: f64) -> Result<BenchResult, Error> {

@@ -200,12 +200,21 @@ impl Segment {
     /// which next to a release or an impact can lie past the stop by its error (about 1e-11 m):
     /// [`clamp_column`] holds a column within the stroke.
     pub fn append_to(&self, columns: &mut [Vec<f64>]) {
+        self.append_with_force(columns, None);
+    }
+
+    /// [`Segment::append_to`]; with `force` = (its column, (A1, A2)), also the cylinder force
+    /// F_c = p1·A1 − p2·A2 of the pressure samples ([`crate::model::cylinder_force`], the same
+    /// numbers), from the same pass as p1 and p2.
+    pub fn append_with_force(&self, columns: &mut [Vec<f64>], force: Option<(&mut Vec<f64>, (f64, f64))>) {
         let (n, line) = (self.instants.len(), self.theta_line());
+        let paired = force.is_some() && self.n >= 4;
         for (i, column) in columns.iter_mut().enumerate().take(self.n) {
             debug_assert_eq!(column.len(), self.instants.start);
             match (i, self.pinned) {
                 (0, Some(x)) => append_constant(column, n, x),
                 (1, Some(_)) => append_constant(column, n, 0.0),
+                (2 | 3, _) if paired => {}
                 _ => {
                     let d = self.in_index(i, line);
                     if d[4] == 0.0 {
@@ -216,6 +225,97 @@ impl Segment {
                 }
             }
         }
+        if let Some((force, areas)) = force.filter(|_| paired) {
+            let (d1, d2) = (self.in_index(2, line), self.in_index(3, line));
+            let (head, tail) = columns.split_at_mut(3);
+            let columns = [&mut head[2], &mut tail[0], force];
+            if d1[4] == 0.0 && d2[4] == 0.0 {
+                let cubic = |d: [f64; 5]| [d[0], d[1], d[2], d[3]];
+                append_pressures(columns, n, [cubic(d1), cubic(d2)], areas);
+            } else {
+                append_pressures(columns, n, [d1, d2], areas);
+            }
+        }
+    }
+}
+
+/// Appends p1 and p2 (polynomials `d` in the index, as [`append_polynomial`]) and the
+/// cylinder force of each pair of samples to `columns` = [p1, p2, force].
+#[inline]
+fn append_pressures<const D: usize>(
+    columns: [&mut Vec<f64>; 3],
+    n: usize,
+    d: [[f64; D]; 2],
+    areas: (f64, f64),
+) {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
+        // SAFETY: the processor supports AVX2 and FMA, checked just above.
+        unsafe { append_pressures_avx2(columns, n, d, areas) };
+        return;
+    }
+    let [p1, p2, force] = columns;
+    append_polynomial_lanes(p1, n, d[0], |x, y, z| x * y + z);
+    append_polynomial_lanes(p2, n, d[1], |x, y, z| x * y + z);
+    let start = force.len();
+    let (a1, a2) = areas;
+    force.extend(
+        p1[start..].iter().zip(&p2[start..]).map(|(&p1, &p2)| crate::model::cylinder_force(p1, p2, a1, a2)),
+    );
+}
+
+/// [`append_pressures`] in AVX2 intrinsics, as [`append_polynomial_avx2`] (whole groups, the
+/// last one's surplus in each column's spare capacity); the force in the same lanes, a
+/// subtraction and multiplications as [`crate::model::cylinder_force`] rounds them.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+fn append_pressures_avx2<const D: usize>(
+    columns: [&mut Vec<f64>; 3],
+    n: usize,
+    d: [[f64; D]; 2],
+    (a1, a2): (f64, f64),
+) {
+    use std::arch::x86_64::{
+        __m256d, _mm256_add_pd, _mm256_fmadd_pd, _mm256_mul_pd, _mm256_set_pd, _mm256_set1_pd,
+        _mm256_storeu_pd, _mm256_sub_pd,
+    };
+    let groups = n.div_ceil(GROUP);
+    let [c1, c2, cf] = columns;
+    let len = c1.len();
+    debug_assert!(c2.len() == len && cf.len() == len);
+    for c in [&mut *c1, &mut *c2, &mut *cf] {
+        c.reserve(GROUP * groups);
+    }
+    let [e1, e2] = d.map(|d| d.map(|x| _mm256_set1_pd(x)));
+    let horner = |e: &[__m256d; D], j: __m256d| {
+        let mut p = e[D - 1];
+        for k in (0..D - 1).rev() {
+            p = _mm256_fmadd_pd(j, p, e[k]);
+        }
+        p
+    };
+    let (va1, va2) = (_mm256_set1_pd(a1), _mm256_set1_pd(a2));
+    let step = _mm256_set1_pd(GROUP as f64);
+    let mut j = _mm256_set_pd(3.0, 2.0, 1.0, 0.0);
+    // SAFETY: `reserve` made room for GROUP·groups values after the first `len` of each
+    // column; exactly those are written, and only the first n become part of the columns.
+    unsafe {
+        let (o1, o2, of) = (c1.as_mut_ptr().add(len), c2.as_mut_ptr().add(len), cf.as_mut_ptr().add(len));
+        for g in 0..groups {
+            let (p1, p2) = (horner(&e1, j), horner(&e2, j));
+            let f = if a1 == a2 {
+                _mm256_mul_pd(_mm256_sub_pd(p1, p2), va1)
+            } else {
+                _mm256_sub_pd(_mm256_mul_pd(p1, va1), _mm256_mul_pd(p2, va2))
+            };
+            _mm256_storeu_pd(o1.add(GROUP * g), p1);
+            _mm256_storeu_pd(o2.add(GROUP * g), p2);
+            _mm256_storeu_pd(of.add(GROUP * g), f);
+            j = _mm256_add_pd(j, step);
+        }
+        c1.set_len(len + n);
+        c2.set_len(len + n);
+        cf.set_len(len + n);
     }
 }
 

@@ -279,6 +279,7 @@ fn run_with(
     // Room for the output kernel's last group past the instants (crate::output::GROUP).
     let capacity = n + crate::output::GROUP - 1;
     let mut states: Vec<Vec<f64>> = (0..layout.len()).map(|_| Vec::with_capacity(capacity)).collect();
+    let mut force = Vec::with_capacity(capacity);
     let commands = &scenario.commands;
     let mut fired_at: Vec<Option<f64>> = vec![None; commands.len()];
 
@@ -306,7 +307,7 @@ fn run_with(
             }
         }
         let stop = sim.integrate(t_next, &watches, &mut grid, |segment| {
-            segment.append_to(&mut states);
+            segment.append_with_force(&mut states, Some((&mut force, areas)));
             extremes.include(segment);
         })?;
         let watch = match stop {
@@ -320,16 +321,15 @@ fn run_with(
     }
     debug_assert_eq!(states[0].len(), n, "every output instant sampled");
     crate::output::clamp_column(&mut states[0], scenario.params.cylinder.stroke);
-    let trace = trace_of(states, layout, &grid, areas);
+    let trace = trace_of(states, force, layout, &grid);
     let out = RunOutput { trace, statistics: sim.statistics(), fired_at, refinement: None };
     Ok((out, extremes, sim.release_timing()))
 }
 
 /// The trace t, x, v, p1, p2, force (then T1, T2 on the energy level) from the sampled
-/// states on `grid`; force = p1·A1 − p2·A2 with `areas` = (A1, A2) (model-reference.md §17.1).
-fn trace_of(states: Vec<Vec<f64>>, layout: Layout, grid: &OutputGrid, areas: (f64, f64)) -> Trace {
+/// states and forces on `grid` (force = p1·A1 − p2·A2, model-reference.md §17.1).
+fn trace_of(states: Vec<Vec<f64>>, force: Vec<f64>, layout: Layout, grid: &OutputGrid) -> Trace {
     let t = grid.times(states[0].len());
-    let force = crate::output::force_column(&states[2], &states[3], areas);
     let mut states = states.into_iter();
     let mechanical: Vec<Vec<f64>> = states.by_ref().take(4).collect();
     let layout_columns = layout.columns();
