@@ -205,7 +205,9 @@ impl Segment {
 
     /// [`Segment::append_to`]; with `force` = (its column, (A1, A2)), also the cylinder force
     /// F_c = p1·A1 − p2·A2 of the pressure samples ([`crate::model::cylinder_force`], the same
-    /// numbers), from the same pass as p1 and p2.
+    /// numbers), in the same pass as p1 and p2, while they are in registers. (A pass over the
+    /// two pressure columns at the end of a run read them back from memory: 160 kB for fig8;
+    /// the run took 1.5–5 % longer, paired timings.)
     pub fn append_with_force(&self, columns: &mut [Vec<f64>], force: Option<(&mut Vec<f64>, (f64, f64))>) {
         let (n, line) = (self.instants.len(), self.theta_line());
         let paired = force.is_some() && self.n >= 4;
@@ -377,36 +379,6 @@ fn times_lanes(n: i32, interval: f64) -> Vec<f64> {
 #[target_feature(enable = "avx2")]
 fn times_avx2(n: i32, interval: f64) -> Vec<f64> {
     times_lanes(n, interval)
-}
-
-/// The cylinder force [`crate::model::cylinder_force`] at every sample of the pressure
-/// columns `p1`, `p2` with `areas` = (A1, A2); on x86-64 processors with AVX2 compiled for
-/// four lanes (a multiplication and a subtraction: the same numbers in every lane width).
-pub fn force_column(p1: &[f64], p2: &[f64], areas: (f64, f64)) -> Vec<f64> {
-    #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx2") {
-        // SAFETY: the processor supports AVX2, checked just above.
-        return unsafe { force_column_avx2(p1, p2, areas) };
-    }
-    force_column_lanes(p1, p2, areas)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-fn force_column_avx2(p1: &[f64], p2: &[f64], areas: (f64, f64)) -> Vec<f64> {
-    force_column_lanes(p1, p2, areas)
-}
-
-#[inline(always)]
-fn force_column_lanes(p1: &[f64], p2: &[f64], (a1, a2): (f64, f64)) -> Vec<f64> {
-    use crate::model::cylinder_force;
-    // One loop per case of cylinder_force, so that each vectorises.
-    let pairs = p1.iter().zip(p2);
-    if a1 == a2 {
-        pairs.map(|(&p1, &p2)| cylinder_force(p1, p2, a1, a1)).collect()
-    } else {
-        pairs.map(|(&p1, &p2)| cylinder_force(p1, p2, a1, a2)).collect()
-    }
 }
 
 /// Holds the samples of the position column `x` within the stroke [0, `stroke`].
@@ -615,14 +587,38 @@ mod tests {
     }
 
     #[test]
-    fn the_force_column_is_the_cylinder_force() {
-        let p1: Vec<f64> = (0..1003).map(|k| 1e5 + 517.3 * k as f64).collect();
-        let p2: Vec<f64> = (0..1003).map(|k| 6e5 - 311.9 * k as f64).collect();
-        for areas in [(4.9e-4, 4.9e-4), (4.9e-4, 4.4e-4)] {
-            let f = force_column(&p1, &p2, areas);
-            assert_eq!(f.len(), 1003);
-            for k in 0..1003 {
-                assert_eq!(f[k], crate::model::cylinder_force(p1[k], p2[k], areas.0, areas.1), "sample {k}");
+    fn the_force_is_the_cylinder_force_of_the_pressure_samples() {
+        // Segments of 0 to 9 and 37 instants (whole groups of lanes and remainders), one
+        // after another into the same columns, on RODAS4's cubic (q3 = 0) and a quartic
+        // interpolant, with equal and unequal areas: p1 and p2 as `append_to` gives them, and
+        // the force of each pair as cylinder_force rounds it.
+        let layout = Layout { temperatures: false, spool: false, tubes: false, bristle: false };
+        for q3 in [[2e-6, -1e-3, 50.0, -20.0], [0.0; 4]] {
+            for areas in [(4.9e-4, 4.9e-4), (4.9e-4, 4.4e-4)] {
+                let (mut with, mut without, mut force) =
+                    (vec![Vec::new(); 4], vec![Vec::new(); 4], Vec::new());
+                let mut first = 0;
+                for len in (0..10).chain([37]) {
+                    let dense = DenseStep::<4> {
+                        t_prev: first as f64 * 1e-4 - 3e-5,
+                        h: (len as f64 + 0.6) * 1e-4,
+                        y_prev: [0.05, 1.2, 3.1e5, 5.9e5],
+                        y: [0.0545, 1.25, 3.3e5, 5.7e5],
+                        q1: [1e-4, -2e-2, 3e3, -1.5e3],
+                        q2: [-3e-5, 1e-2, -7e2, 4e2],
+                        q3,
+                    };
+                    let segment = Segment::new(first..first + len, 1e-4, &dense, None, layout);
+                    segment.append_with_force(&mut with, Some((&mut force, areas)));
+                    segment.append_to(&mut without);
+                    first += len;
+                }
+                assert_eq!(with, without, "the states");
+                assert_eq!(force.len(), first);
+                for k in 0..first {
+                    let want = crate::model::cylinder_force(with[2][k], with[3][k], areas.0, areas.1);
+                    assert_eq!(force[k], want, "sample {k}, areas {areas:?}");
+                }
             }
         }
     }
