@@ -79,9 +79,9 @@ enum Command {
     /// Print the scenario-file reference: every key with its unit, default, allowed range and
     /// accepted unit strings, as Markdown.
     Reference,
-    /// Time scenarios (default: the six presets): at least 20 runs and 0.5 s each, at the same
-    /// accuracy as `run`, without I/O; prints `<name>  <median> us/run` (and the number of
-    /// runs and solver steps on standard error).
+    /// Time scenarios (default: the six presets): after a second of untimed runs, at least 20
+    /// runs and 0.5 s each, at the same accuracy as `run`, without I/O; prints
+    /// `<name>  <median> us/run` (and the number of runs and solver steps on standard error).
     Bench {
         /// Scenario files (TOML); the six presets when none is given.
         #[arg(value_name = "FILE")]
