@@ -6,7 +6,8 @@
 #     tools/instructions.sh [BINARY] [FILE...]      (default: target/release/pneusim, the presets)
 #
 # Prints `<name>  <instructions> instr/run`: the count of `pneusim bench --runs 120` minus that
-# of `--runs 20`, over 100 (start-up, parsing and the first runs cancel out). Needs valgrind
+# of `--runs 20`, over 100, both with `--warmup 0` (a warm-up of fixed time would add a number
+# of runs that depends on the speed; start-up, parsing and the first runs cancel out). Needs valgrind
 # (Debian: apt install valgrind). It counts work, not waiting: a change that shortens a chain
 # of dependent operations, or the memory traffic of the output, shows in `pneusim bench` and
 # not here, and the other way round. Each count takes a few seconds.
@@ -21,7 +22,7 @@ command -v valgrind >/dev/null || { echo "error: valgrind not found" >&2; exit 1
 [ -x "$bin" ] || { echo "error: $bin not found; build it with cargo build --release" >&2; exit 1; }
 count() {
   valgrind --tool=cachegrind --cache-sim=no --cachegrind-out-file=/dev/null \
-    "$bin" bench --runs "$1" --seconds 0 "$2" 2>&1 >/dev/null |
+    "$bin" bench --runs "$1" --seconds 0 --warmup 0 "$2" 2>&1 >/dev/null |
     awk '/I *refs/ { gsub(",", "", $NF); print $NF }'
 }
 for f in "$@"; do
