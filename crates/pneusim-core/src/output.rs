@@ -257,8 +257,8 @@ fn append_pressures<const D: usize>(
         return;
     }
     let [p1, p2, force] = columns;
-    append_polynomial_lanes(p1, n, d[0], |x, y, z| x * y + z);
-    append_polynomial_lanes(p2, n, d[1], |x, y, z| x * y + z);
+    append_polynomial(p1, n, d[0]);
+    append_polynomial(p2, n, d[1]);
     let start = force.len();
     let (a1, a2) = areas;
     force.extend(

@@ -237,6 +237,13 @@ impl<const N: usize> Tolerances<N> {
     pub fn uniform(rtol: f64, atol: f64) -> Self {
         Tolerances { rtol, atol: [atol; N] }
     }
+
+    /// The error scale of component `i` at magnitude `magnitude` = |y_i|: `atol[i] + rtol·|y_i|`,
+    /// by which every error norm and weight of the integrators divides.
+    #[inline(always)]
+    pub(crate) fn scale(&self, i: usize, magnitude: f64) -> f64 {
+        self.atol[i] + self.rtol * magnitude
+    }
 }
 
 /// Integrator options. `Options::default()` gives the values listed per field.
@@ -640,7 +647,7 @@ impl<const N: usize> Rosenbrock<N> {
     fn wrms(&self, v: &[f64; N], y: &[f64; N]) -> f64 {
         let mut s = 0.0;
         for i in 0..N {
-            let r = v[i] / (self.tol.atol[i] + self.tol.rtol * y[i].abs());
+            let r = v[i] / self.tol.scale(i, y[i].abs());
             s += r * r;
         }
         (s / N as f64).sqrt()
@@ -735,7 +742,7 @@ impl<const N: usize> Rosenbrock<N> {
         let mut sq = 0.0;
         for i in 0..N {
             y_new[i] = u[i] + k[7][i];
-            let sk = self.tol.atol[i] + self.tol.rtol * y[i].abs().max(y_new[i].abs());
+            let sk = self.tol.scale(i, y[i].abs().max(y_new[i].abs()));
             let r = k[7][i] / sk;
             sq += r * r;
         }
@@ -851,7 +858,7 @@ impl<const N: usize> Rosenbrock<N> {
         let mut s = 0.0;
         for i in 0..N {
             y_new[i] = u[i] + k6[i];
-            let sk = self.tol.atol[i] + self.tol.rtol * y[i].abs().max(y_new[i].abs());
+            let sk = self.tol.scale(i, y[i].abs().max(y_new[i].abs()));
             let r = k6[i] / sk;
             s += r * r;
         }

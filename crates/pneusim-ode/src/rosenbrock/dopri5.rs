@@ -138,7 +138,7 @@ impl<const N: usize> Rosenbrock<N> {
         let (mut s, mut num, mut den) = (0.0, 0.0, 0.0);
         for i in 0..N {
             let e = h * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]);
-            let w = 1.0 / (self.tol.atol[i] + self.tol.rtol * y[i].abs().max(y_new[i].abs()));
+            let w = 1.0 / self.tol.scale(i, y[i].abs().max(y_new[i].abs()));
             s += (e * w) * (e * w);
             num += ((k7[i] - k6[i]) * w) * ((k7[i] - k6[i]) * w);
             den += ((y_new[i] - u6[i]) * w) * ((y_new[i] - u6[i]) * w);
@@ -166,7 +166,7 @@ impl<const N: usize> Rosenbrock<N> {
     /// Gershgorin's bound on the spectral radius of `J` in the error's units: the largest row
     /// sum of `|D⁻¹ J D|`, `D_i = atol_i + rtol·|y_i|` at the current state.
     pub(super) fn scaled_spectral_bound(&self, jac: &[[f64; N]; N]) -> f64 {
-        let d: [f64; N] = std::array::from_fn(|i| self.tol.atol[i] + self.tol.rtol * self.y[i].abs());
+        let d: [f64; N] = std::array::from_fn(|i| self.tol.scale(i, self.y[i].abs()));
         let mut bound: f64 = 0.0;
         for i in 0..N {
             let row: f64 = (0..N).map(|j| jac[i][j].abs() * d[j]).sum();
