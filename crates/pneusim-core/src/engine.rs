@@ -344,8 +344,15 @@ pub(crate) trait Engine {
     fn stats(&self) -> Stats;
     /// Takes one accepted step (not past `t_end`) and locates the earliest event in it.
     fn step(&mut self, phase: &Phase, t_end: f64, watches: &[PositionWatch]) -> Result<StepOutcome, Error>;
-    /// The last step's dense output over output instants `instants`.
-    fn segment(&self, instants: std::ops::Range<usize>, interval: f64, pinned: Option<f64>) -> Segment;
+    /// The last step's dense output over output instants `instants`, x held within the
+    /// stroke.
+    fn segment(
+        &self,
+        instants: std::ops::Range<usize>,
+        interval: f64,
+        pinned: Option<f64>,
+        stroke: f64,
+    ) -> Segment;
 }
 
 /// A new engine for `layout`, at t = 0 in state `s`.
@@ -439,8 +446,14 @@ where
         }
     }
 
-    fn segment(&self, instants: std::ops::Range<usize>, interval: f64, pinned: Option<f64>) -> Segment {
-        Segment::new(instants, interval, &self.ode.dense_step(), pinned, self.layout)
+    fn segment(
+        &self,
+        instants: std::ops::Range<usize>,
+        interval: f64,
+        pinned: Option<f64>,
+        stroke: f64,
+    ) -> Segment {
+        Segment::new(instants, interval, &self.ode.dense_step(), pinned, self.layout, stroke)
     }
 }
 

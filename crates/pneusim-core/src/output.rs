@@ -84,6 +84,8 @@ pub struct Segment {
     pub interval: f64,
     /// At a stop: the position x it pins (v is then 0).
     pub pinned: Option<f64>,
+    /// The stroke L: position samples are held within [0, L] ([`Segment::append_to`]).
+    pub stroke: f64,
     /// Number of states.
     n: usize,
     /// What the states are.
@@ -98,19 +100,22 @@ pub struct Segment {
 }
 
 impl Segment {
-    /// The segment of `instants` on the interpolant `dense` of one step.
+    /// The segment of `instants` on the interpolant `dense` of one step of a piston with
+    /// stroke `stroke`.
     pub fn new<const N: usize>(
         instants: std::ops::Range<usize>,
         interval: f64,
         dense: &DenseStep<N>,
         pinned: Option<f64>,
         layout: Layout,
+        stroke: f64,
     ) -> Segment {
         let pad = |a: &[f64; N]| std::array::from_fn(|i| if i < N { a[i] } else { 0.0 });
         Segment {
             instants,
             interval,
             pinned,
+            stroke,
             n: N,
             layout,
             t_prev: dense.t_prev,
@@ -176,6 +181,7 @@ impl Segment {
             })
             .collect();
         let mut s = self.layout.read(&y, temperature);
+        s.x = s.x.clamp(0.0, self.stroke);
         if let Some(x) = self.pinned {
             (s.x, s.v) = (x, 0.0);
         }
@@ -196,9 +202,15 @@ impl Segment {
 
     /// Appends the states at the segment's instants to `columns` (one per state, each
     /// holding exactly the instants before this segment), one state component at a time so
-    /// that each loop is a plain polynomial evaluation. Position samples are the interpolant's,
-    /// which next to a release or an impact can lie past the stop by its error (about 1e-11 m):
-    /// [`clamp_column`] holds a column within the stroke.
+    /// that each loop is a plain polynomial evaluation.
+    ///
+    /// Position samples are held within the stroke [0, L]. A free piston leaves a stop with
+    /// v = 0 and reaches one at an impact located in time to within 1e-12 s, and the
+    /// interpolant of the step next to such an end can stray past the stop by its own error
+    /// (up to a few 1e-11 m measured at the default tolerances): a position the model does
+    /// not have. The bounds are applied in the kernel that evaluates the interpolant, so that
+    /// every user of a segment (a run, the stepping API) reads the same positions; a pass
+    /// over the x column at the end of a run did this before.
     pub fn append_to(&self, columns: &mut [Vec<f64>]) {
         self.append_with_force(columns, None);
     }
@@ -219,10 +231,11 @@ impl Segment {
                 (2 | 3, _) if paired => {}
                 _ => {
                     let d = self.in_index(i, line);
+                    let bounds = (i == 0).then_some((0.0, self.stroke));
                     if d[4] == 0.0 {
-                        append_polynomial(column, n, [d[0], d[1], d[2], d[3]]);
+                        append_polynomial(column, n, [d[0], d[1], d[2], d[3]], bounds);
                     } else {
-                        append_polynomial(column, n, d);
+                        append_polynomial(column, n, d, bounds);
                     }
                 }
             }
@@ -257,8 +270,8 @@ fn append_pressures<const D: usize>(
         return;
     }
     let [p1, p2, force] = columns;
-    append_polynomial(p1, n, d[0]);
-    append_polynomial(p2, n, d[1]);
+    append_polynomial(p1, n, d[0], None);
+    append_polynomial(p2, n, d[1], None);
     let start = force.len();
     let (a1, a2) = areas;
     force.extend(
@@ -381,49 +394,10 @@ fn times_avx2(n: i32, interval: f64) -> Vec<f64> {
     times_lanes(n, interval)
 }
 
-/// Holds the samples of the position column `x` within the stroke [0, `stroke`].
-///
-/// A free piston leaves a stop with v = 0 and reaches one at an impact located in time to
-/// within 1e-12 s, and the interpolant of the step next to such an end can stray past the
-/// stop by its own error (up to a few 1e-11 m measured at the default tolerances): a position
-/// the model does not have. [`crate::run::run`] holds its x column so; on x86-64 processors
-/// with AVX2 four lanes at a time.
-pub fn clamp_column(x: &mut [f64], stroke: f64) {
-    #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx2") {
-        // SAFETY: the processor supports AVX2, checked just above.
-        unsafe { clamp_column_avx2(x, stroke) };
-        return;
-    }
-    for v in x {
-        *v = v.clamp(0.0, stroke);
-    }
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-fn clamp_column_avx2(x: &mut [f64], stroke: f64) {
-    use std::arch::x86_64::{
-        _mm256_loadu_pd, _mm256_max_pd, _mm256_min_pd, _mm256_set1_pd, _mm256_storeu_pd,
-    };
-    let (lo, hi) = (_mm256_set1_pd(0.0), _mm256_set1_pd(stroke));
-    let mut groups = x.chunks_exact_mut(GROUP);
-    for g in &mut groups {
-        // SAFETY: `g` holds exactly GROUP = 4 values.
-        unsafe {
-            let v = _mm256_loadu_pd(g.as_ptr());
-            _mm256_storeu_pd(g.as_mut_ptr(), _mm256_min_pd(_mm256_max_pd(v, lo), hi));
-        }
-    }
-    for v in groups.into_remainder() {
-        *v = v.clamp(0.0, stroke);
-    }
-}
-
 /// Appends d0 + j·(d1 + j·(d2 + …)) (coefficients `d`, lowest power first; Horner's rule) for
 /// j = 0 … n − 1 to `column`: a step's dense output at its output instants
 /// ([`Segment::append_to`]), a cubic in j for RODAS4 (three multiply-adds per value), a
-/// quartic for Rodas5P.
+/// quartic for Rodas5P; with `bounds` = (lo, hi) each value is held within [lo, hi].
 ///
 /// This fills most of a run's output and is written so that it vectorises. On x86-64
 /// processors with AVX2 and fused multiply-add it runs as [`append_polynomial_avx2`], four
@@ -431,14 +405,24 @@ fn clamp_column_avx2(x: &mut [f64], stroke: f64) {
 /// slower, and the compiled generic kernel's scalar remainder cost about as much as its vector
 /// loop on a step's few dozen instants); elsewhere each is a multiply then an add.
 #[inline]
-fn append_polynomial<const D: usize>(column: &mut Vec<f64>, n: usize, d: [f64; D]) {
+fn append_polynomial<const D: usize>(
+    column: &mut Vec<f64>,
+    n: usize,
+    d: [f64; D],
+    bounds: Option<(f64, f64)>,
+) {
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
         // SAFETY: the processor supports AVX2 and FMA, checked just above.
-        unsafe { append_polynomial_avx2(column, n, d) };
+        unsafe {
+            match bounds {
+                None => append_polynomial_avx2::<D, false>(column, n, d, (0.0, 0.0)),
+                Some(bounds) => append_polynomial_avx2::<D, true>(column, n, d, bounds),
+            }
+        }
         return;
     }
-    append_polynomial_lanes(column, n, d, |x, y, z| x * y + z);
+    append_polynomial_lanes(column, n, d, |x, y, z| x * y + z, bounds);
 }
 
 /// Values per group of [`append_polynomial_avx2`], the lanes of one AVX2 register: a column
@@ -450,13 +434,20 @@ pub(crate) const GROUP: usize = 4;
 /// groups of four values, the last group's surplus written past the column's end (into its
 /// spare capacity, never made part of it), so that a step's few dozen instants need no scalar
 /// remainder loop. j is counted in f64 (exact below 2⁵³): the same numbers as the generic
-/// kernel with `f64::mul_add`.
+/// kernel with `f64::mul_add`. With `BOUNDED` each value is held within `(lo, hi)`.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-fn append_polynomial_avx2<const D: usize>(column: &mut Vec<f64>, n: usize, d: [f64; D]) {
+fn append_polynomial_avx2<const D: usize, const BOUNDED: bool>(
+    column: &mut Vec<f64>,
+    n: usize,
+    d: [f64; D],
+    (lo, hi): (f64, f64),
+) {
     use std::arch::x86_64::{
-        _mm256_add_pd, _mm256_fmadd_pd, _mm256_set_pd, _mm256_set1_pd, _mm256_storeu_pd,
+        _mm256_add_pd, _mm256_fmadd_pd, _mm256_max_pd, _mm256_min_pd, _mm256_set_pd, _mm256_set1_pd,
+        _mm256_storeu_pd,
     };
+    let (lo, hi) = (_mm256_set1_pd(lo), _mm256_set1_pd(hi));
     let len = column.len();
     let groups = n.div_ceil(GROUP);
     column.reserve(GROUP * groups);
@@ -473,6 +464,9 @@ fn append_polynomial_avx2<const D: usize>(column: &mut Vec<f64>, n: usize, d: [f
             for k in (0..D - 1).rev() {
                 p = _mm256_fmadd_pd(j, p, d[k]);
             }
+            if BOUNDED {
+                p = _mm256_min_pd(_mm256_max_pd(p, lo), hi);
+            }
             _mm256_storeu_pd(end.add(GROUP * g), p);
             j = _mm256_add_pd(j, step);
         }
@@ -488,12 +482,13 @@ fn append_polynomial_lanes<const D: usize>(
     n: usize,
     d: [f64; D],
     madd: impl Fn(f64, f64, f64) -> f64,
+    bounds: Option<(f64, f64)>,
 ) {
     let mut j = 0.0;
     column.extend((0..n).map(|_| {
         let value = d[..D - 1].iter().rev().fold(d[D - 1], |p, &dk| madd(j, p, dk));
         j += 1.0;
-        value
+        bounds.map_or(value, |(lo, hi)| value.clamp(lo, hi))
     }));
 }
 
@@ -551,7 +546,7 @@ mod tests {
             };
             let layout = Layout { temperatures: false, spool: false, tubes: false, bristle: false };
             let first = (dense.t_prev / 1e-4).ceil() as usize;
-            let segment = Segment::new(first..first + 37, 1e-4, &dense, None, layout);
+            let segment = Segment::new(first..first + 37, 1e-4, &dense, None, layout, f64::INFINITY);
             let mut columns: Vec<Vec<f64>> = (0..4).map(|_| vec![0.0; first]).collect();
             segment.append_to(&mut columns);
             #[cfg(target_arch = "x86_64")]
@@ -574,15 +569,40 @@ mod tests {
     }
 
     #[test]
-    fn clamping_holds_every_sample_within_the_stroke() {
-        // Every length from 0 to 9 (whole groups of lanes and remainders), values past both
-        // ends and inside.
-        for n in 0..10 {
-            let x: Vec<f64> = (0..n).map(|k| [-3.8e-11, 0.0, 0.05, 0.1, 0.1 + 5.5e-12][k % 5]).collect();
-            let mut clamped = x.clone();
-            clamp_column(&mut clamped, 0.1);
-            let want: Vec<f64> = x.iter().map(|v| v.clamp(0.0, 0.1)).collect();
-            assert_eq!(clamped, want, "{n} samples");
+    fn position_samples_are_held_within_the_stroke() {
+        // An interpolant of x that runs from below 0 to past L = 0.1 over segments of 0 to 9
+        // instants (whole groups of lanes and remainders) and of 37, cubic (RODAS4's) and
+        // quartic: every position sample, appended or from `state`, is the unbounded
+        // interpolant's held within [0, L], the other columns are the unbounded ones.
+        let layout = Layout { temperatures: false, spool: false, tubes: false, bristle: false };
+        for q3 in [[2e-6, -1e-3, 50.0, -20.0], [0.0; 4]] {
+            for len in (0..10usize).chain([37]) {
+                let dense = DenseStep::<4> {
+                    t_prev: 0.0,
+                    // The first instant at the step's start, the last at its end.
+                    h: len.saturating_sub(1).max(1) as f64 * 1e-4,
+                    y_prev: [-3.8e-11, 1.2, 3.1e5, 5.9e5],
+                    y: [0.1 + 5.5e-12, 1.25, 3.3e5, 5.7e5],
+                    q1: [-4e-2, -2e-2, 3e3, -1.5e3],
+                    q2: [1e-2, 1e-2, -7e2, 4e2],
+                    q3,
+                };
+                let bounded = Segment::new(0..len, 1e-4, &dense, None, layout, 0.1);
+                let free = Segment::new(0..len, 1e-4, &dense, None, layout, f64::INFINITY);
+                let (mut got, mut want) = (vec![Vec::new(); 4], vec![Vec::new(); 4]);
+                bounded.append_to(&mut got);
+                free.append_to(&mut want);
+                for v in &mut want[0] {
+                    *v = v.clamp(0.0, 0.1);
+                }
+                assert_eq!(got, want, "{len} instants, q3 = {:?}", q3);
+                // Both bounds bind: the interpolant starts below 0 and ends past L.
+                assert!(len < 2 || (got[0][0] == 0.0 && got[0][len - 1] == 0.1), "{:?}", got[0]);
+                for k in 0..len {
+                    let s = bounded.state(k, 293.15);
+                    assert!((0.0..=0.1).contains(&s.x), "state x = {} at {k}", s.x);
+                }
+            }
         }
     }
 
@@ -608,7 +628,7 @@ mod tests {
                         q2: [-3e-5, 1e-2, -7e2, 4e2],
                         q3,
                     };
-                    let segment = Segment::new(first..first + len, 1e-4, &dense, None, layout);
+                    let segment = Segment::new(first..first + len, 1e-4, &dense, None, layout, f64::INFINITY);
                     segment.append_with_force(&mut with, Some((&mut force, areas)));
                     segment.append_to(&mut without);
                     first += len;
@@ -634,9 +654,9 @@ mod tests {
         // quartic and a cubic in the index j.
         fn check<const D: usize>(d: [f64; D]) {
             let (mut taken, mut fused, mut plain) = (Vec::new(), Vec::new(), Vec::new());
-            append_polynomial(&mut taken, 1001, d);
-            append_polynomial_lanes(&mut fused, 1001, d, f64::mul_add);
-            append_polynomial_lanes(&mut plain, 1001, d, |x, y, z| x * y + z);
+            append_polynomial(&mut taken, 1001, d, None);
+            append_polynomial_lanes(&mut fused, 1001, d, f64::mul_add, None);
+            append_polynomial_lanes(&mut plain, 1001, d, |x, y, z| x * y + z, None);
             assert_eq!(taken.len(), 1001);
             for j in 0..1001 {
                 let want = horner(&d, j as f64);
@@ -693,9 +713,9 @@ mod tests {
         for n in 0..10 {
             let mut column = vec![7.0, 8.0, 9.0];
             column.shrink_to_fit();
-            append_polynomial(&mut column, n, d);
+            append_polynomial(&mut column, n, d, None);
             let mut fused = vec![7.0, 8.0, 9.0];
-            append_polynomial_lanes(&mut fused, n, d, f64::mul_add);
+            append_polynomial_lanes(&mut fused, n, d, f64::mul_add, None);
             assert_eq!(column.len(), 3 + n, "{n} values");
             assert_eq!(column[..3], [7.0, 8.0, 9.0], "{n} values: the column's own untouched");
             for j in 0..n {

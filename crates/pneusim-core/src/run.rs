@@ -320,7 +320,6 @@ fn run_with(
         }
     }
     debug_assert_eq!(states[0].len(), n, "every output instant sampled");
-    crate::output::clamp_column(&mut states[0], scenario.params.cylinder.stroke);
     let trace = trace_of(states, force, layout, &grid);
     let out = RunOutput { trace, statistics: sim.statistics(), fired_at, refinement: None };
     Ok((out, extremes, sim.release_timing()))

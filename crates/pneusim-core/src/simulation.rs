@@ -377,13 +377,13 @@ impl Simulation {
             let Some((te, event)) = outcome.event else {
                 let instants = grid.take_until(outcome.t1);
                 if !instants.is_empty() {
-                    sample(&self.engine.segment(instants, grid.interval, pinned));
+                    sample(&self.engine.segment(instants, grid.interval, pinned, stroke));
                 }
                 continue;
             };
             let instants = grid.take_until(te);
             if !instants.is_empty() {
-                sample(&self.engine.segment(instants, grid.interval, pinned));
+                sample(&self.engine.segment(instants, grid.interval, pinned, stroke));
             }
             let ye = self.engine.interpolate(te, temperature);
             match event {
