@@ -291,8 +291,7 @@ fn append_pressures_avx2<const D: usize>(
     (a1, a2): (f64, f64),
 ) {
     use std::arch::x86_64::{
-        __m256d, _mm256_add_pd, _mm256_fmadd_pd, _mm256_mul_pd, _mm256_set_pd, _mm256_set1_pd,
-        _mm256_storeu_pd, _mm256_sub_pd,
+        _mm256_add_pd, _mm256_mul_pd, _mm256_set_pd, _mm256_set1_pd, _mm256_storeu_pd, _mm256_sub_pd,
     };
     let groups = n.div_ceil(GROUP);
     let [c1, c2, cf] = columns;
@@ -302,13 +301,6 @@ fn append_pressures_avx2<const D: usize>(
         c.reserve(GROUP * groups);
     }
     let [e1, e2] = d.map(|d| d.map(|x| _mm256_set1_pd(x)));
-    let horner = |e: &[__m256d; D], j: __m256d| {
-        let mut p = e[D - 1];
-        for k in (0..D - 1).rev() {
-            p = _mm256_fmadd_pd(j, p, e[k]);
-        }
-        p
-    };
     let (va1, va2) = (_mm256_set1_pd(a1), _mm256_set1_pd(a2));
     let step = _mm256_set1_pd(GROUP as f64);
     let mut j = _mm256_set_pd(3.0, 2.0, 1.0, 0.0);
@@ -317,7 +309,7 @@ fn append_pressures_avx2<const D: usize>(
     unsafe {
         let (o1, o2, of) = (c1.as_mut_ptr().add(len), c2.as_mut_ptr().add(len), cf.as_mut_ptr().add(len));
         for g in 0..groups {
-            let (p1, p2) = (horner(&e1, j), horner(&e2, j));
+            let (p1, p2) = (horner_lanes(&e1, j), horner_lanes(&e2, j));
             let f = if a1 == a2 {
                 _mm256_mul_pd(_mm256_sub_pd(p1, p2), va1)
             } else {
@@ -444,8 +436,7 @@ fn append_polynomial_avx2<const D: usize, const BOUNDED: bool>(
     (lo, hi): (f64, f64),
 ) {
     use std::arch::x86_64::{
-        _mm256_add_pd, _mm256_fmadd_pd, _mm256_max_pd, _mm256_min_pd, _mm256_set_pd, _mm256_set1_pd,
-        _mm256_storeu_pd,
+        _mm256_add_pd, _mm256_max_pd, _mm256_min_pd, _mm256_set_pd, _mm256_set1_pd, _mm256_storeu_pd,
     };
     let (lo, hi) = (_mm256_set1_pd(lo), _mm256_set1_pd(hi));
     let len = column.len();
@@ -460,10 +451,7 @@ fn append_polynomial_avx2<const D: usize, const BOUNDED: bool>(
     unsafe {
         let end = column.as_mut_ptr().add(len);
         for g in 0..groups {
-            let mut p = d[D - 1];
-            for k in (0..D - 1).rev() {
-                p = _mm256_fmadd_pd(j, p, d[k]);
-            }
+            let mut p = horner_lanes(&d, j);
             if BOUNDED {
                 p = _mm256_min_pd(_mm256_max_pd(p, lo), hi);
             }
@@ -472,6 +460,22 @@ fn append_polynomial_avx2<const D: usize, const BOUNDED: bool>(
         }
         column.set_len(len + n);
     }
+}
+
+/// d0 + j·(d1 + j·(d2 + …)) in each lane of `j` by Horner's rule, every step one fused
+/// multiply-add: the polynomial of both AVX2 kernels.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+#[inline]
+fn horner_lanes<const D: usize>(
+    d: &[std::arch::x86_64::__m256d; D],
+    j: std::arch::x86_64::__m256d,
+) -> std::arch::x86_64::__m256d {
+    let mut p = d[D - 1];
+    for k in (0..D - 1).rev() {
+        p = std::arch::x86_64::_mm256_fmadd_pd(j, p, d[k]);
+    }
+    p
 }
 
 /// The kernel, with `madd(x, y, z)` = x·y + z fused or not; j counted in f64, as by the AVX2
