@@ -110,14 +110,13 @@ impl fmt::Display for Failure {
                         t.air_spring_period, t.fill_time
                     )?;
                 }
-                if matches!(error, CoreError::RepeatFailed { .. }) {
-                    writeln!(f, "hint: a larger mass or dead volume may help; nothing was written")
+                // A repeat already ran at tighter tolerances than the scenario's.
+                let tighter = if matches!(error, CoreError::RepeatFailed { .. }) {
+                    ""
                 } else {
-                    writeln!(
-                        f,
-                        "hint: a tighter simulation.rtol, a larger mass or dead volume may help; nothing was written"
-                    )
-                }
+                    "a tighter simulation.rtol, "
+                };
+                writeln!(f, "hint: {tighter}a larger mass or dead volume may help; nothing was written")
             }
             Failure::Io { path, error } => writeln!(f, "error: cannot write {}: {error}", path.display()),
             Failure::Plot(e) => writeln!(f, "error: {e}"),
@@ -196,4 +195,40 @@ pub fn run_all(inputs: &[Input]) -> Result<Vec<RunOutput>, Failure> {
         out.push(r);
     }
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_failed_run_hints_at_a_tighter_rtol_unless_its_repeat_already_was() {
+        let scenario = Scenario::default();
+        let failure = |error| Failure::simulation("s".to_string(), error, &scenario).to_string();
+        let plain = failure(CoreError::TooManySteps { t: 0.1, max_steps: 10 });
+        assert!(
+            plain.contains(
+                "hint: a tighter simulation.rtol, a larger mass or dead volume may help; nothing was written"
+            ),
+            "{plain}"
+        );
+        let refinement = pneusim_core::run::Refinement {
+            cause: pneusim_core::run::RefinementCause::Range,
+            column: "p2",
+            range: 194.0,
+            unit: "Pa",
+            rtol: 1e-8,
+            atol: 1e-8,
+            target: 1e-4,
+        };
+        let repeated = failure(CoreError::RepeatFailed {
+            refinement: Box::new(refinement),
+            source: Box::new(CoreError::TooManySteps { t: 0.1, max_steps: 10 }),
+        });
+        assert!(
+            repeated.contains("hint: a larger mass or dead volume may help; nothing was written"),
+            "{repeated}"
+        );
+        assert!(!repeated.contains("tighter simulation.rtol"), "{repeated}");
+    }
 }

@@ -299,6 +299,7 @@ fn a_failed_run_exits_1_and_names_the_keys_that_make_it_stiff() {
     );
     assert!(err.contains("air-spring period of 3.64e-7 s") && err.contains("load.mass"), "{err}");
     assert!(!err.contains("a tighter simulation.rtol"), "{err}");
+    assert!(err.contains("hint: a larger mass or dead volume may help; nothing was written"), "{err}");
     assert!(err.contains("dead-volume fill time of 3.00e-3 s") && err.contains("valve.max_area"), "{err}");
     assert!(!out.exists() || std::fs::read_dir(&out).unwrap().next().is_none(), "nothing written");
 }
