@@ -522,25 +522,31 @@ where
                 }
             }
         };
-        let mut consider = |g0: f64, g1: f64, ev: Event, g: &dyn Fn(&[f64; N]) -> f64, ties_win: bool| {
-            if may_cross(g0, g1) {
-                locate(g0, g1, ev, g, ties_win);
-            }
-        };
+        // A macro rather than a closure, so that the test is inlined at every root function
+        // (a closure taking the root function as `&dyn Fn` was compiled as a call, about 50
+        // instructions a root function and step).
+        macro_rules! consider {
+            ($g0:expr, $g1:expr, $ev:expr, $g:expr, $ties_win:expr) => {{
+                let (g0, g1) = ($g0, $g1);
+                if may_cross(g0, g1) {
+                    locate(g0, g1, $ev, $g, $ties_win);
+                }
+            }};
+        }
         if phase.mode == Mode::Free {
             // Impact: x falls to 0, or rises to L. A step that starts on a stop moving away
             // from it (a rebound) is left to the return test below: the dense output within
             // a few ulps of the start is rounding, whose sign is no excursion.
             if !(y0[0] == 0.0 && y0[1] > 0.0) {
-                consider(-y0[0], -y1[0], Event::LeftStop, &|y| -y[0], false);
+                consider!(-y0[0], -y1[0], Event::LeftStop, &|y| -y[0], false);
             }
             if !(y0[0] == stroke && y0[1] < 0.0) {
-                consider(y0[0] - stroke, y1[0] - stroke, Event::RightStop, &|y| y[0] - stroke, false);
+                consider!(y0[0] - stroke, y1[0] - stroke, Event::RightStop, &|y| y[0] - stroke, false);
             }
             if phase.actuator.sticks() {
                 // Stribeck: v falls to 0 from the sliding direction d, g = −d·v.
                 let d = phase.direction;
-                consider(-d * y0[1], -d * y1[1], Event::Stick, &|y| -d * y[1], false);
+                consider!(-d * y0[1], -d * y1[1], Event::Stick, &|y| -d * y[1], false);
             }
             let cushion = &phase.actuator.cushion;
             if cushion.enabled() {
@@ -548,7 +554,7 @@ where
                 let (r0, r1) = (cushion.roots(y0[0]), cushion.roots(y1[0]));
                 let active = phase.cushion_roots_watched();
                 for k in (0..4).filter(|&k| active[k]) {
-                    consider(r0[k], r1[k], Event::Cushion(k as u8), &|y| cushion.roots(y[0])[k], false);
+                    consider!(r0[k], r1[k], Event::Cushion(k as u8), &|y| cushion.roots(y[0])[k], false);
                 }
             }
         }
@@ -569,24 +575,24 @@ where
             let exits = |(p_up, p_down): (f64, f64)| regime.exits(p_up, p_down, bounds);
             let (e0, e1) = (exits(paths0[k]), exits(paths1[k]));
             let path = k as u8;
-            consider(e0.0, e1.0, Event::Regime { path, up: true }, &|y| exits(paths(y)[k]).0, false);
-            consider(e0.1, e1.1, Event::Regime { path, up: false }, &|y| exits(paths(y)[k]).1, false);
+            consider!(e0.0, e1.0, Event::Regime { path, up: true }, &|y| exits(paths(y)[k]).0, false);
+            consider!(e0.1, e1.1, Event::Regime { path, up: false }, &|y| exits(paths(y)[k]).1, false);
         }
         if layout.has_spool() {
             // Spool end stops: s rises to +1, or falls to −1 (crate::spool).
             let i = layout.spool_index();
-            consider(y0[i] - 1.0, y1[i] - 1.0, Event::SpoolStop, &|y| y[i] - 1.0, false);
-            consider(-1.0 - y0[i], -1.0 - y1[i], Event::SpoolStop, &|y| -1.0 - y[i], false);
+            consider!(y0[i] - 1.0, y1[i] - 1.0, Event::SpoolStop, &|y| y[i] - 1.0, false);
+            consider!(-1.0 - y0[i], -1.0 - y1[i], Event::SpoolStop, &|y| -1.0 - y[i], false);
             let spool = &phase.actuator.spool;
             if spool.is_rate_limited() {
                 // g = −push·a: the acceleration turns against the branch held.
                 let (u, push) = (phase.spool_command, phase.spool_push);
                 let g = |y: &[f64; N]| -push * spool.acceleration(y[i], y[i + 1], u);
-                consider(g(&y0), g(&y1), Event::SpoolPush, &g, false);
+                consider!(g(&y0), g(&y1), Event::SpoolPush, &g, false);
             }
         }
         for (i, w) in watches.iter().enumerate() {
-            consider(w.g(y0[0]), w.g(y1[0]), Event::Watch(i as u32), &|y| w.g(y[0]), true);
+            consider!(w.g(y0[0]), w.g(y1[0]), Event::Watch(i as u32), &|y| w.g(y[0]), true);
         }
         // The earliest event so far, where an event at the same time wins only with `ties_win`.
         let mut note = |te: f64, ev: Event, ties_win: bool| {

@@ -238,23 +238,19 @@ impl Extremes {
     }
 
     fn include(&mut self, segment: &crate::output::Segment) {
-        let n = segment.len();
-        // Plain comparisons rather than f64::min/max, which cost more and run once a step:
-        // a NaN is passed over by both.
-        let widen = |(lo, hi): (&mut f64, &mut f64), y: f64| {
-            if y < *lo {
-                *lo = y;
-            }
-            if y > *hi {
-                *hi = y;
-            }
-        };
+        // Selects over the whole arrays rather than branches over the segment's states, so
+        // that the loop is a few vector min/max (this runs once a step). Entries past the
+        // segment's states take its padding and are never read. A NaN is passed over, as
+        // by `y < lo` and `y > hi` (f64::min and max cost more).
         for end in segment.ends() {
-            for ((lo, hi), &y) in self.lo.iter_mut().zip(&mut self.hi).zip(&end[..n]) {
-                widen((lo, hi), y);
+            for ((lo, hi), &y) in self.lo.iter_mut().zip(&mut self.hi).zip(&end) {
+                *lo = if y < *lo { y } else { *lo };
+                *hi = if y > *hi { y } else { *hi };
             }
             let f = crate::model::cylinder_force(end[2], end[3], self.areas.0, self.areas.1);
-            widen((&mut self.force.0, &mut self.force.1), f);
+            let (lo, hi) = &mut self.force;
+            *lo = if f < *lo { f } else { *lo };
+            *hi = if f > *hi { f } else { *hi };
         }
     }
 }
