@@ -55,27 +55,32 @@ impl Actuator {
         // state and so is ready at once.
         let (ps, pa) = (s1.0, e1.1);
         let (inv_ps, inv_pa) = (1.0 / ps, 1.0 / pa);
-        // (q, ∂q/∂p_up, ∂q/∂p_down) of path k.
-        let q = |k: usize, (p_up, p_down): (f64, f64)| {
-            let supply = k.is_multiple_of(2);
-            let forward = || if supply { p_down * inv_ps } else { pa / p_up };
-            let reverse = || if supply { ps / p_down } else { p_up * inv_pa };
-            if openings[k] == 0.0 {
-                (0.0, 0.0, 0.0)
-            } else if PARTIALS {
-                let (q, du, dd) =
-                    law.unit_flow_with_partials_and_ratios(regimes[k], p_up, p_down, forward, reverse);
-                let ck = c * openings[k];
-                (ck * q, ck * du, ck * dd)
-            } else {
-                (
-                    c * openings[k] * law.unit_flow_with_ratios(regimes[k], p_up, p_down, forward, reverse),
-                    0.0,
-                    0.0,
-                )
-            }
-        };
-        let (qs1, qe1, qs2, qe2) = (q(0, s1), q(1, e1), q(2, s2), q(3, e2));
+        // (q, ∂q/∂p_up, ∂q/∂p_down) of path k: a macro, so that each path's flow is formed
+        // in line (a closure holding the law was compiled as a call per path).
+        macro_rules! q {
+            ($k:expr, $pair:expr) => {{
+                let (k, (p_up, p_down)): (usize, (f64, f64)) = ($k, $pair);
+                let supply = k.is_multiple_of(2);
+                let forward = || if supply { p_down * inv_ps } else { pa / p_up };
+                let reverse = || if supply { ps / p_down } else { p_up * inv_pa };
+                if openings[k] == 0.0 {
+                    (0.0, 0.0, 0.0)
+                } else if PARTIALS {
+                    let (q, du, dd) =
+                        law.unit_flow_with_partials_and_ratios(regimes[k], p_up, p_down, forward, reverse);
+                    let ck = c * openings[k];
+                    (ck * q, ck * du, ck * dd)
+                } else {
+                    (
+                        c * openings[k]
+                            * law.unit_flow_with_ratios(regimes[k], p_up, p_down, forward, reverse),
+                        0.0,
+                        0.0,
+                    )
+                }
+            }};
+        }
+        let (qs1, qe1, qs2, qe2) = (q!(0, s1), q!(1, e1), q!(2, s2), q!(3, e2));
         let g = self.leakage(p1, p2);
         // The weight of a flow into a chamber: 1 isothermal; polytropic α_in where it flows
         // in (> 0), α_out where it flows out, as ChamberInflows::split sorts them.

@@ -90,10 +90,10 @@ impl SubsonicFunction {
     }
 
     /// ψ(r) [–] for r = p_low/p_high > 0.
-    #[inline]
+    #[inline(always)]
     pub fn value(&self, r: f64) -> f64 {
         if r < self.lower_end {
-            return closed_form(self.gamma, r);
+            return closed_form_below(self.gamma, r);
         }
         let t = (r - self.middle) * self.inv_half_width;
         (1.0 - r).max(0.0).sqrt() * estrin(&self.coefficients, t)
@@ -113,6 +113,15 @@ impl SubsonicFunction {
         let value = if r < 1.0 { root * g } else { 0.0 };
         (value, root * dg - 0.5 * g / root)
     }
+}
+
+/// [`closed_form`] below the interpolant's interval (the choked branch's continuation, rarely
+/// evaluated), kept out of line so that [`SubsonicFunction::value`] is inlined where the flows
+/// are formed.
+#[cold]
+#[inline(never)]
+fn closed_form_below(gamma: f64, r: f64) -> f64 {
+    closed_form(gamma, r)
 }
 
 /// ψ(r) = r^(1/γ)·√(1 − r^α), α = (γ − 1)/γ, with 1 − r^α = −expm1(α·ln r) (0 for r ≥ 1).
