@@ -94,7 +94,7 @@ enum Command {
         seconds: f64,
         /// Untimed runs of the first scenario before any is timed [s]: a processor that was
         /// idle may take up to a second to reach the clock it keeps under load.
-        #[arg(long, default_value_t = 1.0, value_parser = duration_seconds, value_name = "SECONDS", allow_negative_numbers = true)]
+        #[arg(long, default_value_t = pneusim_core::bench::WARM_UP_SECONDS, value_parser = duration_seconds, value_name = "SECONDS", allow_negative_numbers = true)]
         warmup: f64,
     },
 }

@@ -17,6 +17,10 @@ pub struct BenchResult {
     pub steps: usize,
 }
 
+/// How long `pneusim bench` and `cargo bench` run untimed before the first timing \[s\]
+/// ([`warm_up`]).
+pub const WARM_UP_SECONDS: f64 = 1.0;
+
 /// Runs `scenario` untimed for `seconds` (at least once): before the first timing of a
 /// benchmark, so that the processor has reached the clock it keeps under load. On the 2-core
 /// virtual machine of the README, a process that starts after the machine was idle runs its

@@ -3,13 +3,15 @@
 //! as `pneusim bench`).
 
 fn main() {
-    // A second of untimed runs first, as `pneusim bench` does (pneusim_core::bench::warm_up).
-    let (name, text) = pneusim_scenario::presets()[0];
-    let first = pneusim_scenario::parse_scenario(text, name).expect("presets are valid");
-    pneusim_core::bench::warm_up(&first, 1.0).expect("the presets run");
-    for (name, text) in pneusim_scenario::presets() {
-        let scenario = pneusim_scenario::parse_scenario(text, name).expect("presets are valid");
-        match pneusim_core::bench::time_scenario(&scenario, 20, 0.5) {
+    let presets: Vec<_> = pneusim_scenario::presets()
+        .into_iter()
+        .map(|(name, text)| (name, pneusim_scenario::parse_scenario(text, name).expect("presets are valid")))
+        .collect();
+    // Untimed runs first, as `pneusim bench` does (pneusim_core::bench::warm_up).
+    pneusim_core::bench::warm_up(&presets[0].1, pneusim_core::bench::WARM_UP_SECONDS)
+        .expect("the presets run");
+    for (name, scenario) in &presets {
+        match pneusim_core::bench::time_scenario(scenario, 20, 0.5) {
             Ok(r) => {
                 println!("{name:<24} {:>10.1} us/run   ({} runs, {} steps/run)", r.median_us, r.runs, r.steps)
             }
