@@ -35,6 +35,15 @@ use crate::params::{ActuatorParams, Initial, Method, NonstiffMethod, SimulationS
 use crate::regime::Regimes;
 use crate::valve::{Openings, ValveCommand};
 
+/// A run's first step, and that of a restart which estimates its step afresh, spans at most
+/// h·ρ ≤ this ([`Options::first_step_stiffness`]). Each of the presets fig4–fig7 starts with
+/// its chambers far from the pressures the open valve drives them to, a transient at a rate
+/// of about 5.5e3 /s: the starting-step algorithm proposed 1.5–1.8 ms there, three to four
+/// times the step the error test accepted, and each spent three rejected attempts getting
+/// down to it (the error fell about as h² in them). With the bound, the first attempt is
+/// accepted on all four.
+const FIRST_STEP_STIFFNESS: f64 = 2.5;
+
 /// Why [`Simulation::integrate`] returned.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Stop {
@@ -154,8 +163,13 @@ impl Simulation {
             Method::Rodas4 => pneusim_ode::Method::Rodas4,
         };
         let nonstiff_steps = settings.nonstiff_method == NonstiffMethod::Dopri5;
-        let opts =
-            Options { h_max: settings.duration.max(1e-6), method, nonstiff_steps, ..Options::default() };
+        let opts = Options {
+            h_max: settings.duration.max(1e-6),
+            method,
+            nonstiff_steps,
+            first_step_stiffness: FIRST_STEP_STIFFNESS,
+            ..Options::default()
+        };
         check_state(&state, 0.0)?;
         let (state, mode) = actuator.initial_state(&state, 0.0);
         let engine = new_engine(layout, &state, &actuator, settings.rtol, settings.atol, opts);

@@ -49,7 +49,9 @@
 //! A rejected first step (of the run, or after an automatic starting-step
 //! estimate) whose error is beyond the controller's largest cut shrinks by 10,
 //! as in `rodas.f`; one with a moderate error takes the controller's cut, as any
-//! other step. Steps whose stages produce non-finite
+//! other step. With [`Options::first_step_stiffness`] an automatic first step is
+//! also held to `h·ρ` at most that, ρ the Gershgorin bound of the scaled Jacobian.
+//! Steps whose stages produce non-finite
 //! numbers are rejected and shrunk by 4; a singular `W` shrinks by 2.
 //!
 //! With [`Options::nonstiff_steps`], steps where `h·ρ(J)` is small are taken by DOPRI5
@@ -280,6 +282,17 @@ pub struct Options {
     /// size, switching back and forth automatically (see [`dopri5`]; default
     /// `false`).
     pub nonstiff_steps: bool,
+    /// An automatically selected first step (`h_init = None`, and after a restart that
+    /// estimates its step) is also held to `h·ρ ≤` this, ρ the Gershgorin bound of the
+    /// Jacobian in the error's units (the largest row sum of `|D⁻¹ J D|`, `D_i = atol_i +
+    /// rtol·|y_i|`). Default `f64::INFINITY`: the starting-step algorithm alone.
+    ///
+    /// That algorithm sizes the step from f and its change along an explicit Euler step, the
+    /// smooth part of the solution. A fast component relaxing at the start (a stiff transient)
+    /// is what the first Rosenbrock step's error estimate sees, and while h·|λ| is a few units
+    /// or more that error falls only about as h², not as h^q: the controller's cuts, sized for
+    /// h^q, then take several rejected attempts to get below it.
+    pub first_step_stiffness: f64,
 }
 
 /// The Rosenbrock scheme of a [`Rosenbrock`] integrator (see the [module docs](self)).
@@ -309,6 +322,7 @@ impl Default for Options {
             gustafsson: true,
             method: Method::Rodas5P,
             nonstiff_steps: false,
+            first_step_stiffness: f64::INFINITY,
         }
     }
 }
@@ -432,6 +446,8 @@ fn validate<const N: usize>(tol: &Tolerances<N>, opts: &Options, t0: f64) -> Opt
         Some("safety must be in (0, 1]")
     } else if !(opts.fac_min > 0.0 && opts.fac_min < 1.0 && opts.fac_max > 1.0) {
         Some("need 0 < fac_min < 1 < fac_max")
+    } else if opts.first_step_stiffness.is_nan() || opts.first_step_stiffness <= 0.0 {
+        Some("first_step_stiffness must be > 0")
     } else if !t0.is_finite() {
         Some("t0 must be finite")
     } else {
@@ -935,7 +951,14 @@ impl<const N: usize> Rosenbrock<N> {
         let first = self.stats.accepted == 0 || self.h_next.is_none();
         let mut h = match self.h_next {
             Some(h) => h,
-            None => self.initial_step(sys, &f0, t_end).min(self.h_estimate_max),
+            None => {
+                let h = self.initial_step(sys, &f0, t_end).min(self.h_estimate_max);
+                if self.opts.first_step_stiffness.is_finite() {
+                    h.min(self.opts.first_step_stiffness / self.scaled_spectral_bound(&jac))
+                } else {
+                    h
+                }
+            }
         };
         let h_sys = sys.max_step(t, &self.y, &f0);
         let mut consecutive = 0usize;

@@ -132,6 +132,8 @@ fn invalid_configuration_is_reported() {
         (Tolerances::uniform(1e-6, 1e-6), Options { h_init: Some(0.0), ..Options::default() }),
         (Tolerances::uniform(1e-6, 1e-6), Options { h_max: -1.0, ..Options::default() }),
         (Tolerances::uniform(1e-6, 1e-6), Options { fac_min: 2.0, ..Options::default() }),
+        (Tolerances::uniform(1e-6, 1e-6), Options { first_step_stiffness: 0.0, ..Options::default() }),
+        (Tolerances::uniform(1e-6, 1e-6), Options { first_step_stiffness: f64::NAN, ..Options::default() }),
     ];
     for (tol, opts) in bad {
         let mut s = Rosenbrock::new(0.0, [1.0, 0.0], tol, opts);

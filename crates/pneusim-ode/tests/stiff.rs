@@ -130,3 +130,32 @@ fn work_counters_are_consistent() {
         assert!(st.rejected > 0, "VdP should provoke some rejections");
     }
 }
+
+#[test]
+fn an_automatic_first_step_is_held_to_the_stiffness_bound() {
+    // On the slow manifold of y' = −λ(y − cos t) (y(0) = 1) the starting-step algorithm sees
+    // only cos t and proposes a long first step; with `first_step_stiffness` = c the first
+    // step spans at most c/ρ, where ρ, the Gershgorin bound of J = −λ in the error's units,
+    // is exactly λ for one component.
+    let lambda = 1e6;
+    let sys = StiffLinear { lambda, fd_time: false };
+    let first = |first_step_stiffness: f64| {
+        let opts = Options { first_step_stiffness, ..Options::default() };
+        let mut s = Rosenbrock::new(0.0, [1.0], Tolerances::uniform(1e-6, 1e-6), opts);
+        s.step(&sys, 1.0).unwrap();
+        (s.t(), s.stats().rejected)
+    };
+    let (h_free, _) = first(f64::INFINITY);
+    for c in [2.5, 0.5] {
+        let (h_held, rejected) = first(c);
+        println!("first step {h_free:.3e}; held to h·ρ <= {c}: {h_held:.3e} ({rejected} rejected)");
+        assert!(h_free > 2.0 * c / lambda, "the bound binds: {h_free:e}");
+        assert!((h_held - c / lambda).abs() <= 1e-14 * h_held, "c = {c}: {h_held:e}");
+        assert_eq!(rejected, 0);
+    }
+    // And only an automatic first step: a given one is kept.
+    let opts = Options { first_step_stiffness: 0.5, h_init: Some(1e-3), ..Options::default() };
+    let mut s = Rosenbrock::new(0.0, [1.0], Tolerances::uniform(1e-6, 1e-6), opts);
+    s.step(&sys, 1.0).unwrap();
+    assert_eq!((s.t(), s.stats().rejected), (1e-3, 0));
+}

@@ -92,3 +92,23 @@ fn the_presets_need_no_refinement_of_their_tolerances() {
         assert!(out.refinement.is_none(), "{name}: {:?}", out.refinement);
     }
 }
+
+#[test]
+fn the_presets_that_start_in_a_pressure_transient_take_their_first_millisecond_without_a_rejection() {
+    // fig4–fig7 open the valve onto chambers far from the pressures it drives them to: the
+    // starting-step algorithm alone proposed 1.5–1.8 ms, and the first attempts of up to 1 ms
+    // were rejected three times; held to h·ρ ≤ 2.5 (pneusim_core::simulation) the first
+    // step is accepted, and so are those after it up to 1 ms.
+    for name in ["fig4_start_0p2", "fig5_start_0p1", "fig6_mid_1bar", "fig7_mid_6bar"] {
+        let s = preset(name).unwrap();
+        let mut sim =
+            pneusim_core::simulation::Simulation::new(&s.params, &s.initial, &s.simulation).unwrap();
+        for c in s.commands.iter().filter(|c| c.trigger == Trigger::Time(0.0)) {
+            sim.command(&c.action).unwrap();
+        }
+        sim.advance_to(1e-3).unwrap();
+        let stats = sim.statistics();
+        assert!(stats.steps >= 2, "{name}: {stats:?}");
+        assert_eq!(stats.rejected, 0, "{name}: {stats:?}");
+    }
+}
