@@ -169,6 +169,57 @@ impl Segment {
         }
     }
 
+    /// [`Segment::in_index`] of x, v, p1 and p2 at once, one state per lane of AVX2 registers
+    /// (the polynomials' coefficient k of the four states in the k-th register): the same
+    /// operations in the same order (no fused multiply-add), so the same numbers. Also
+    /// whether all four are cubics (q3 = 0, the last coefficient 0).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn mechanics_in_index_avx2(&self, (a, b): (f64, f64)) -> ([std::arch::x86_64::__m256d; 5], bool) {
+        use std::arch::x86_64::{
+            _CMP_EQ_OQ, _mm256_add_pd, _mm256_blendv_pd, _mm256_cmp_pd, _mm256_loadu_pd, _mm256_movemask_pd,
+            _mm256_mul_pd, _mm256_set1_pd, _mm256_setzero_pd, _mm256_sub_pd, _mm256_xor_pd,
+        };
+        const { assert!(Layout::MAX_LEN >= 4) };
+        // SAFETY: each array holds at least four values (checked above); unaligned loads.
+        let load = |v: &[f64; Layout::MAX_LEN]| unsafe { _mm256_loadu_pd(v.as_ptr()) };
+        let (y0, y1, q1, q2, q3) =
+            (load(&self.y0), load(&self.y1), load(&self.q1), load(&self.q2), load(&self.q3));
+        let (add, sub, mul) = (_mm256_add_pd, _mm256_sub_pd, _mm256_mul_pd);
+        let zero = _mm256_setzero_pd();
+        // −v as a sign flip, as the scalar negation (0 − v would turn −0 into +0).
+        let neg = |v| _mm256_xor_pd(v, _mm256_set1_pd(-0.0));
+        let (va, vb) = (_mm256_set1_pd(a), _mm256_set1_pd(b));
+        let c1 = add(sub(y1, y0), q1);
+        let c2 = sub(q2, q1);
+        // The cubic where q3 = 0: shifted_cubic of [y0, c1, c2, −q2].
+        let c3 = neg(q2);
+        let b2 = mul(vb, vb);
+        let a3c3 = mul(mul(_mm256_set1_pd(3.0), va), c3);
+        let cubic = [
+            add(y0, mul(va, add(c1, mul(va, add(c2, mul(va, c3)))))),
+            mul(vb, add(c1, mul(va, add(mul(_mm256_set1_pd(2.0), c2), a3c3)))),
+            mul(b2, add(c2, a3c3)),
+            mul(mul(b2, vb), c3),
+            zero,
+        ];
+        // The quartic elsewhere: shifted of [y0, c1, c2, q3 − q2, −q3].
+        let mut e = [y0, c1, c2, sub(q3, q2), neg(q3)];
+        for i in 0..4 {
+            for k in (i..4).rev() {
+                e[k] = add(e[k], mul(va, e[k + 1]));
+            }
+        }
+        let mut power = _mm256_set1_pd(1.0);
+        for ek in &mut e {
+            *ek = mul(*ek, power);
+            power = mul(power, vb);
+        }
+        let is_cubic = _mm256_cmp_pd::<_CMP_EQ_OQ>(q3, zero);
+        let d = std::array::from_fn(|k| _mm256_blendv_pd(e[k], cubic[k], is_cubic));
+        (d, _mm256_movemask_pd(is_cubic) == 0b1111)
+    }
+
     /// The state at instant k; `temperature` fills T1, T2 when the segment has none. The same
     /// numbers as [`Segment::append_to`] appends where the processor has fused multiply-add
     /// (Horner's rule fused), else equal to rounding.
@@ -223,6 +274,37 @@ impl Segment {
     pub fn append_with_force(&self, columns: &mut [Vec<f64>], force: Option<(&mut Vec<f64>, (f64, f64))>) {
         let (n, line) = (self.instants.len(), self.theta_line());
         let paired = force.is_some() && self.n >= 4;
+        #[cfg(target_arch = "x86_64")]
+        let force = match force {
+            Some((force, areas))
+                if paired
+                    && self.pinned.is_none()
+                    && std::arch::is_x86_feature_detected!("avx2")
+                    && std::arch::is_x86_feature_detected!("fma") =>
+            {
+                // A free piston: x, v, p1, p2 and the force in one pass (held at a stop, x and
+                // v are plain fills, below); further states one at a time.
+                let (head, tail) = columns.split_at_mut(4);
+                let [x, v, p1, p2] = head else { unreachable!("paired: at least four states") };
+                let columns = [x, v, p1, p2, force];
+                // SAFETY: the processor supports AVX2 and FMA, checked just above.
+                unsafe {
+                    let (d, cubics) = self.mechanics_in_index_avx2(line);
+                    let stroke = self.stroke;
+                    match (cubics, areas.0 == areas.1) {
+                        (true, true) => append_mechanics_avx2::<4, true>(columns, n, d, stroke, areas),
+                        (true, false) => append_mechanics_avx2::<4, false>(columns, n, d, stroke, areas),
+                        (false, true) => append_mechanics_avx2::<5, true>(columns, n, d, stroke, areas),
+                        (false, false) => append_mechanics_avx2::<5, false>(columns, n, d, stroke, areas),
+                    }
+                }
+                for (i, column) in tail.iter_mut().enumerate().take(self.n - 4) {
+                    append_polynomial(column, n, self.in_index(i + 4, line), None);
+                }
+                return;
+            }
+            force => force,
+        };
         for (i, column) in columns.iter_mut().enumerate().take(self.n) {
             debug_assert_eq!(column.len(), self.instants.start);
             match (i, self.pinned) {
@@ -290,9 +372,7 @@ fn append_pressures_avx2<const D: usize>(
     d: [[f64; D]; 2],
     (a1, a2): (f64, f64),
 ) {
-    use std::arch::x86_64::{
-        _mm256_add_pd, _mm256_mul_pd, _mm256_set_pd, _mm256_set1_pd, _mm256_storeu_pd, _mm256_sub_pd,
-    };
+    use std::arch::x86_64::{_mm256_add_pd, _mm256_set_pd, _mm256_set1_pd, _mm256_storeu_pd};
     let groups = n.div_ceil(GROUP);
     let [c1, c2, cf] = columns;
     let len = c1.len();
@@ -310,11 +390,7 @@ fn append_pressures_avx2<const D: usize>(
         let (o1, o2, of) = (c1.as_mut_ptr().add(len), c2.as_mut_ptr().add(len), cf.as_mut_ptr().add(len));
         for g in 0..groups {
             let (p1, p2) = (horner_lanes(&e1, j), horner_lanes(&e2, j));
-            let f = if a1 == a2 {
-                _mm256_mul_pd(_mm256_sub_pd(p1, p2), va1)
-            } else {
-                _mm256_sub_pd(_mm256_mul_pd(p1, va1), _mm256_mul_pd(p2, va2))
-            };
+            let f = force_lanes(p1, p2, (va1, va2), a1 == a2);
             _mm256_storeu_pd(o1.add(GROUP * g), p1);
             _mm256_storeu_pd(o2.add(GROUP * g), p2);
             _mm256_storeu_pd(of.add(GROUP * g), f);
@@ -323,6 +399,61 @@ fn append_pressures_avx2<const D: usize>(
         c1.set_len(len + n);
         c2.set_len(len + n);
         cf.set_len(len + n);
+    }
+}
+
+/// The polynomials `d` of x, v, p1 and p2 (as [`append_polynomial_avx2`]) appended to
+/// `columns` = [x, v, p1, p2, force] in one pass, x held within [0, `stroke`], and the force of
+/// each pair of pressure samples as [`append_pressures_avx2`] forms it (`EQUAL_AREAS`: A1 = A2):
+/// the same numbers as those kernels, with one loop over the instants instead of three.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+fn append_mechanics_avx2<const D: usize, const EQUAL_AREAS: bool>(
+    columns: [&mut Vec<f64>; 5],
+    n: usize,
+    d: [std::arch::x86_64::__m256d; 5],
+    stroke: f64,
+    (a1, a2): (f64, f64),
+) {
+    use std::arch::x86_64::{
+        _mm256_add_pd, _mm256_max_pd, _mm256_min_pd, _mm256_permute4x64_pd, _mm256_set_pd, _mm256_set1_pd,
+        _mm256_setzero_pd, _mm256_storeu_pd,
+    };
+    let groups = n.div_ceil(GROUP);
+    let len = columns[0].len();
+    let [cx, cv, c1, c2, cf] = columns;
+    for c in [&mut *cx, &mut *cv, &mut *c1, &mut *c2, &mut *cf] {
+        debug_assert_eq!(c.len(), len);
+        c.reserve(GROUP * groups);
+    }
+    // Each state's coefficients in every lane: lane i of each register of `d`.
+    let (ex, ev, e1, e2): ([_; D], [_; D], [_; D], [_; D]) = (
+        std::array::from_fn(|k| _mm256_permute4x64_pd::<0b00_00_00_00>(d[k])),
+        std::array::from_fn(|k| _mm256_permute4x64_pd::<0b01_01_01_01>(d[k])),
+        std::array::from_fn(|k| _mm256_permute4x64_pd::<0b10_10_10_10>(d[k])),
+        std::array::from_fn(|k| _mm256_permute4x64_pd::<0b11_11_11_11>(d[k])),
+    );
+    let (lo, hi) = (_mm256_setzero_pd(), _mm256_set1_pd(stroke));
+    let (va1, va2) = (_mm256_set1_pd(a1), _mm256_set1_pd(a2));
+    let step = _mm256_set1_pd(GROUP as f64);
+    let mut j = _mm256_set_pd(3.0, 2.0, 1.0, 0.0);
+    // SAFETY: `reserve` made room for GROUP·groups values after the first `len` of each
+    // column; exactly those are written, and only the first n become part of the columns.
+    unsafe {
+        let out = [&mut *cx, &mut *cv, &mut *c1, &mut *c2, &mut *cf].map(|c| c.as_mut_ptr().add(len));
+        for g in 0..groups {
+            let x = _mm256_min_pd(_mm256_max_pd(horner_lanes(&ex, j), lo), hi);
+            let v = horner_lanes(&ev, j);
+            let (p1, p2) = (horner_lanes(&e1, j), horner_lanes(&e2, j));
+            let f = force_lanes(p1, p2, (va1, va2), EQUAL_AREAS);
+            for (o, value) in out.iter().zip([x, v, p1, p2, f]) {
+                _mm256_storeu_pd(o.add(GROUP * g), value);
+            }
+            j = _mm256_add_pd(j, step);
+        }
+        for c in [cx, cv, c1, c2, cf] {
+            c.set_len(len + n);
+        }
     }
 }
 
@@ -459,6 +590,25 @@ fn append_polynomial_avx2<const D: usize, const BOUNDED: bool>(
             j = _mm256_add_pd(j, step);
         }
         column.set_len(len + n);
+    }
+}
+
+/// The cylinder force p1·A1 − p2·A2 in each lane, rounded as [`crate::model::cylinder_force`]
+/// rounds it: (p1 − p2)·A1 where `equal` (A1 = A2).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+#[inline]
+fn force_lanes(
+    p1: std::arch::x86_64::__m256d,
+    p2: std::arch::x86_64::__m256d,
+    (a1, a2): (std::arch::x86_64::__m256d, std::arch::x86_64::__m256d),
+    equal: bool,
+) -> std::arch::x86_64::__m256d {
+    use std::arch::x86_64::{_mm256_mul_pd, _mm256_sub_pd};
+    if equal {
+        _mm256_mul_pd(_mm256_sub_pd(p1, p2), a1)
+    } else {
+        _mm256_sub_pd(_mm256_mul_pd(p1, a1), _mm256_mul_pd(p2, a2))
     }
 }
 
@@ -615,9 +765,12 @@ mod tests {
         // Segments of 0 to 9 and 37 instants (whole groups of lanes and remainders), one
         // after another into the same columns, on RODAS4's cubic (q3 = 0) and a quartic
         // interpolant, with equal and unequal areas: p1 and p2 as `append_to` gives them, and
-        // the force of each pair as cylinder_force rounds it.
+        // the force of each pair as cylinder_force rounds it. With AVX2 the free piston's
+        // states and force come from one kernel: quartics, cubics, a mix of both (each state
+        // is appended at its own degree without it), and a stroke inside the positions' range.
         let layout = Layout { temperatures: false, spool: false, tubes: false, bristle: false };
-        for q3 in [[2e-6, -1e-3, 50.0, -20.0], [0.0; 4]] {
+        let cases = [[2e-6, -1e-3, 50.0, -20.0], [0.0; 4], [0.0, -1e-3, 0.0, -20.0]];
+        for (q3, stroke) in cases.iter().flat_map(|&q3| [(q3, f64::INFINITY), (q3, 0.052)]) {
             for areas in [(4.9e-4, 4.9e-4), (4.9e-4, 4.4e-4)] {
                 let (mut with, mut without, mut force) =
                     (vec![Vec::new(); 4], vec![Vec::new(); 4], Vec::new());
@@ -632,12 +785,15 @@ mod tests {
                         q2: [-3e-5, 1e-2, -7e2, 4e2],
                         q3,
                     };
-                    let segment = Segment::new(first..first + len, 1e-4, &dense, None, layout, f64::INFINITY);
+                    let segment = Segment::new(first..first + len, 1e-4, &dense, None, layout, stroke);
                     segment.append_with_force(&mut with, Some((&mut force, areas)));
                     segment.append_to(&mut without);
                     first += len;
                 }
                 assert_eq!(with, without, "the states");
+                if stroke < 1.0 {
+                    assert!(with[0].contains(&stroke), "the stroke binds");
+                }
                 assert_eq!(force.len(), first);
                 for k in 0..first {
                     let want = crate::model::cylinder_force(with[2][k], with[3][k], areas.0, areas.1);
