@@ -157,7 +157,8 @@ impl Actuator {
         let alpha_v = self.paper_volume_exponent::<POLYTROPIC>();
         [
             v,
-            force / load.mass,
+            // 1/M, as 1/V, is ready before the force is: a multiplication ends the chain.
+            force * (1.0 / load.mass),
             (self.rt * m1 - alpha_v * p1 * self.area_1 * v) * inv_v1,
             (self.rt * m2 + alpha_v * p2 * self.area_2 * v) * inv_v2,
         ]
