@@ -11,8 +11,8 @@
 # (Debian: apt install valgrind). It counts work, not waiting: a change that shortens a chain
 # of dependent operations, or the memory traffic of the output, shows in `pneusim bench` and
 # not here, and the other way round. Each iteration of a `rep stos` counts as an instruction:
-# the C library's memset of a long run of zeros (v of a piston held at a stop, about 30 000 on
-# fig4) counts per byte, though it takes a few hundred cycles. Each count takes a few seconds.
+# a C library memset of a long run counts per byte, though it takes a few hundred cycles.
+# Each count takes a few seconds.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bin=${1:-target/release/pneusim}

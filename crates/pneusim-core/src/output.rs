@@ -278,24 +278,23 @@ impl Segment {
         let force = match force {
             Some((force, areas))
                 if paired
-                    && self.pinned.is_none()
                     && std::arch::is_x86_feature_detected!("avx2")
                     && std::arch::is_x86_feature_detected!("fma") =>
             {
-                // A free piston: x, v, p1, p2 and the force in one pass (held at a stop, x and
-                // v are plain fills, below); further states one at a time.
+                // x, v, p1, p2 and the force in one pass (x and v constant at a stop); further
+                // states one at a time.
                 let (head, tail) = columns.split_at_mut(4);
                 let [x, v, p1, p2] = head else { unreachable!("paired: at least four states") };
                 let columns = [x, v, p1, p2, force];
                 // SAFETY: the processor supports AVX2 and FMA, checked just above.
                 unsafe {
                     let (d, cubics) = self.mechanics_in_index_avx2(line);
-                    let stroke = self.stroke;
+                    let position = (self.stroke, self.pinned);
                     match (cubics, areas.0 == areas.1) {
-                        (true, true) => append_mechanics_avx2::<4, true>(columns, n, d, stroke, areas),
-                        (true, false) => append_mechanics_avx2::<4, false>(columns, n, d, stroke, areas),
-                        (false, true) => append_mechanics_avx2::<5, true>(columns, n, d, stroke, areas),
-                        (false, false) => append_mechanics_avx2::<5, false>(columns, n, d, stroke, areas),
+                        (true, true) => append_mechanics_avx2::<4, true>(columns, n, d, position, areas),
+                        (true, false) => append_mechanics_avx2::<4, false>(columns, n, d, position, areas),
+                        (false, true) => append_mechanics_avx2::<5, true>(columns, n, d, position, areas),
+                        (false, false) => append_mechanics_avx2::<5, false>(columns, n, d, position, areas),
                     }
                 }
                 for (i, column) in tail.iter_mut().enumerate().take(self.n - 4) {
@@ -345,12 +344,6 @@ fn append_pressures<const D: usize>(
     d: [[f64; D]; 2],
     areas: (f64, f64),
 ) {
-    #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
-        // SAFETY: the processor supports AVX2 and FMA, checked just above.
-        unsafe { append_pressures_avx2(columns, n, d, areas) };
-        return;
-    }
     let [p1, p2, force] = columns;
     append_polynomial(p1, n, d[0], None);
     append_polynomial(p2, n, d[1], None);
@@ -361,58 +354,19 @@ fn append_pressures<const D: usize>(
     );
 }
 
-/// [`append_pressures`] in AVX2 intrinsics, as [`append_polynomial_avx2`] (whole groups, the
-/// last one's surplus in each column's spare capacity); the force in the same lanes, a
-/// subtraction and multiplications as [`crate::model::cylinder_force`] rounds them.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,fma")]
-fn append_pressures_avx2<const D: usize>(
-    columns: [&mut Vec<f64>; 3],
-    n: usize,
-    d: [[f64; D]; 2],
-    (a1, a2): (f64, f64),
-) {
-    use std::arch::x86_64::{_mm256_add_pd, _mm256_set_pd, _mm256_set1_pd, _mm256_storeu_pd};
-    let groups = n.div_ceil(GROUP);
-    let [c1, c2, cf] = columns;
-    let len = c1.len();
-    debug_assert!(c2.len() == len && cf.len() == len);
-    for c in [&mut *c1, &mut *c2, &mut *cf] {
-        c.reserve(GROUP * groups);
-    }
-    let [e1, e2] = d.map(|d| d.map(|x| _mm256_set1_pd(x)));
-    let (va1, va2) = (_mm256_set1_pd(a1), _mm256_set1_pd(a2));
-    let step = _mm256_set1_pd(GROUP as f64);
-    let mut j = _mm256_set_pd(3.0, 2.0, 1.0, 0.0);
-    // SAFETY: `reserve` made room for GROUP·groups values after the first `len` of each
-    // column; exactly those are written, and only the first n become part of the columns.
-    unsafe {
-        let (o1, o2, of) = (c1.as_mut_ptr().add(len), c2.as_mut_ptr().add(len), cf.as_mut_ptr().add(len));
-        for g in 0..groups {
-            let (p1, p2) = (horner_lanes(&e1, j), horner_lanes(&e2, j));
-            let f = force_lanes(p1, p2, (va1, va2), a1 == a2);
-            _mm256_storeu_pd(o1.add(GROUP * g), p1);
-            _mm256_storeu_pd(o2.add(GROUP * g), p2);
-            _mm256_storeu_pd(of.add(GROUP * g), f);
-            j = _mm256_add_pd(j, step);
-        }
-        c1.set_len(len + n);
-        c2.set_len(len + n);
-        cf.set_len(len + n);
-    }
-}
-
 /// The polynomials `d` of x, v, p1 and p2 (as [`append_polynomial_avx2`]) appended to
-/// `columns` = [x, v, p1, p2, force] in one pass, x held within [0, `stroke`], and the force of
-/// each pair of pressure samples as [`append_pressures_avx2`] forms it (`EQUAL_AREAS`: A1 = A2):
-/// the same numbers as those kernels, with one loop over the instants instead of three.
+/// `columns` = [x, v, p1, p2, force] in one pass, and the cylinder force of each pair of
+/// pressure samples as [`crate::model::cylinder_force`] rounds it (`EQUAL_AREAS`: A1 = A2):
+/// the same numbers as those functions, with one loop over the instants instead of one per
+/// column. `(stroke, pinned)`: x is held within [0, stroke]; at a stop, x is the pinned
+/// position and v is 0.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 fn append_mechanics_avx2<const D: usize, const EQUAL_AREAS: bool>(
     columns: [&mut Vec<f64>; 5],
     n: usize,
     d: [std::arch::x86_64::__m256d; 5],
-    stroke: f64,
+    (stroke, pinned): (f64, Option<f64>),
     (a1, a2): (f64, f64),
 ) {
     use std::arch::x86_64::{
@@ -434,6 +388,7 @@ fn append_mechanics_avx2<const D: usize, const EQUAL_AREAS: bool>(
         std::array::from_fn(|k| _mm256_permute4x64_pd::<0b11_11_11_11>(d[k])),
     );
     let (lo, hi) = (_mm256_setzero_pd(), _mm256_set1_pd(stroke));
+    let held = pinned.map(|x| (_mm256_set1_pd(x), _mm256_setzero_pd()));
     let (va1, va2) = (_mm256_set1_pd(a1), _mm256_set1_pd(a2));
     let step = _mm256_set1_pd(GROUP as f64);
     let mut j = _mm256_set_pd(3.0, 2.0, 1.0, 0.0);
@@ -442,8 +397,10 @@ fn append_mechanics_avx2<const D: usize, const EQUAL_AREAS: bool>(
     unsafe {
         let out = [&mut *cx, &mut *cv, &mut *c1, &mut *c2, &mut *cf].map(|c| c.as_mut_ptr().add(len));
         for g in 0..groups {
-            let x = _mm256_min_pd(_mm256_max_pd(horner_lanes(&ex, j), lo), hi);
-            let v = horner_lanes(&ev, j);
+            let (x, v) = match held {
+                Some(held) => held,
+                None => (_mm256_min_pd(_mm256_max_pd(horner_lanes(&ex, j), lo), hi), horner_lanes(&ev, j)),
+            };
             let (p1, p2) = (horner_lanes(&e1, j), horner_lanes(&e2, j));
             let f = force_lanes(p1, p2, (va1, va2), EQUAL_AREAS);
             for (o, value) in out.iter().zip([x, v, p1, p2, f]) {
@@ -765,12 +722,14 @@ mod tests {
         // Segments of 0 to 9 and 37 instants (whole groups of lanes and remainders), one
         // after another into the same columns, on RODAS4's cubic (q3 = 0) and a quartic
         // interpolant, with equal and unequal areas: p1 and p2 as `append_to` gives them, and
-        // the force of each pair as cylinder_force rounds it. With AVX2 the free piston's
-        // states and force come from one kernel: quartics, cubics, a mix of both (each state
-        // is appended at its own degree without it), and a stroke inside the positions' range.
+        // the force of each pair as cylinder_force rounds it. With AVX2 the states and force
+        // come from one kernel: quartics, cubics, a mix of both (each state is appended at its
+        // own degree without it), a stroke inside the positions' range, and a piston held at
+        // a stop (x and v constant).
         let layout = Layout { temperatures: false, spool: false, tubes: false, bristle: false };
         let cases = [[2e-6, -1e-3, 50.0, -20.0], [0.0; 4], [0.0, -1e-3, 0.0, -20.0]];
-        for (q3, stroke) in cases.iter().flat_map(|&q3| [(q3, f64::INFINITY), (q3, 0.052)]) {
+        let positions = [(f64::INFINITY, None), (0.052, None), (0.3, Some(0.0)), (0.3, Some(0.3))];
+        for (q3, (stroke, pinned)) in cases.iter().flat_map(|&q3| positions.map(|p| (q3, p))) {
             for areas in [(4.9e-4, 4.9e-4), (4.9e-4, 4.4e-4)] {
                 let (mut with, mut without, mut force) =
                     (vec![Vec::new(); 4], vec![Vec::new(); 4], Vec::new());
@@ -785,14 +744,16 @@ mod tests {
                         q2: [-3e-5, 1e-2, -7e2, 4e2],
                         q3,
                     };
-                    let segment = Segment::new(first..first + len, 1e-4, &dense, None, layout, stroke);
+                    let segment = Segment::new(first..first + len, 1e-4, &dense, pinned, layout, stroke);
                     segment.append_with_force(&mut with, Some((&mut force, areas)));
                     segment.append_to(&mut without);
                     first += len;
                 }
                 assert_eq!(with, without, "the states");
-                if stroke < 1.0 {
-                    assert!(with[0].contains(&stroke), "the stroke binds");
+                match pinned {
+                    Some(x) => assert!(with[0].iter().all(|&v| v == x) && with[1].iter().all(|&v| v == 0.0)),
+                    None if stroke < 1.0 => assert!(with[0].contains(&stroke), "the stroke binds"),
+                    None => {}
                 }
                 assert_eq!(force.len(), first);
                 for k in 0..first {
