@@ -33,6 +33,17 @@
 //! is `dopri5.f`'s, of order 4, `y₀ + θ(r₂ + (1−θ)(r₃ + θ(r₄ + (1−θ)r₅)))`, written in the
 //! Rosenbrock form `y₀ + θ[(y₁ − y₀) + (1−θ)(q₁ + θ(q₂ + θ q₃))]` with `q₁ = r₃`,
 //! `q₂ = r₄ + r₅`, `q₃ = −r₅`, so that every user of the dense output reads both alike.
+//!
+//! # Why not Tsitouras 5(4)
+//!
+//! Tsitouras's pair (Ch. Tsitouras, *Comput. Math. Appl.* 62 (2011) 770), with its order-4
+//! interpolant in the same Rosenbrock form, was measured in DOPRI5's place at the same share
+//! of the tolerance. The presets took 2.4 % fewer right-hand sides and 300 random scenarios
+//! 3.3 % fewer, with the golden traces as close (2.4e-5 of a column's range at worst), but
+//! its step costs more: b₂ and e₂ are not zero, and its interpolant takes three sums over
+//! seven stages. The presets ran 2.2 % faster overall, and fig8, the slowest, 1 % slower.
+//! At a share of 0.3, fig3–fig7 ran 3.7–5.4 % faster and fig8 was still 1 % slower, with the
+//! golden traces within 3.5e-5.
 
 use super::{Failure, Rosenbrock, Trial, all_finite};
 use crate::OdeSystem;
