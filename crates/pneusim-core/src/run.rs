@@ -238,21 +238,27 @@ impl Extremes {
     }
 
     fn include(&mut self, segment: &crate::output::Segment) {
-        // Selects over the whole arrays rather than branches over the segment's states, so
-        // that the loop is a few vector min/max (this runs once a step). Entries past the
-        // segment's states take its padding and are never read. A NaN is passed over, as
-        // by `y < lo` and `y > hi` (f64::min and max cost more).
+        // Over the whole arrays rather than the segment's states, so that the loop is a few
+        // vector min/max (this runs once a step). Entries past the segment's states take its
+        // padding and are never read.
         for end in segment.ends() {
             for ((lo, hi), &y) in self.lo.iter_mut().zip(&mut self.hi).zip(&end) {
-                *lo = if y < *lo { y } else { *lo };
-                *hi = if y > *hi { y } else { *hi };
+                widen(lo, hi, y);
             }
             let f = crate::model::cylinder_force(end[2], end[3], self.areas.0, self.areas.1);
             let (lo, hi) = &mut self.force;
-            *lo = if f < *lo { f } else { *lo };
-            *hi = if f > *hi { f } else { *hi };
+            widen(lo, hi, f);
         }
     }
+}
+
+/// Widens [lo, hi] to hold y, by selects rather than branches (so that a loop of these
+/// vectorises). A NaN is passed over, as by `y < lo` and `y > hi` (f64::min and max cost
+/// more).
+#[inline(always)]
+fn widen(lo: &mut f64, hi: &mut f64, y: f64) {
+    *lo = if y < *lo { y } else { *lo };
+    *hi = if y > *hi { y } else { *hi };
 }
 
 /// Runs `scenario` (validated) with tolerances `rtol`, `atol`.
