@@ -44,6 +44,18 @@
 //! seven stages. The presets ran 2.2 % faster overall, and fig8, the slowest, 1 % slower.
 //! At a share of 0.3, fig3–fig7 ran 3.7–5.4 % faster and fig8 was still 1 % slower, with the
 //! golden traces within 3.5e-5.
+//!
+//! # Why not DOP853
+//!
+//! A method of higher order takes fewer steps in the smooth stretches, but on these equations
+//! not enough fewer to pay for its stages. On fig8 between 0.1 and 0.2 s (no branch switch,
+//! the piston slowing between two chambers at supply pressure), SciPy's `DOP853` took 11
+//! steps and 206 right-hand sides at rtol 2e-7 with the scaled atol, against 24 steps and 170
+//! for its DOPRI5 (`RK45`). Dense output of order 7 costs three more right-hand sides a step,
+//! 239 in all. At about 29 ns a right-hand side and 0.15 µs for the rest of an explicit step
+//! here, that is about 8.6 µs against 8.5 µs, before DOP853's larger stage sums (twelve
+//! stages against seven); and the stiffness grows toward the stop (`h·|λ|` near 2 at DOPRI5's
+//! sizes), which would cut its longer steps short.
 
 use super::{Failure, Rosenbrock, Trial, all_finite};
 use crate::OdeSystem;
