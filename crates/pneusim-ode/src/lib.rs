@@ -100,6 +100,7 @@
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
+mod fifth_root;
 mod linalg;
 mod root;
 pub mod rosenbrock;

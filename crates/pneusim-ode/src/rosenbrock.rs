@@ -46,6 +46,10 @@
 //! accepted steps) with Gustafsson's predictive controller as in
 //! `rodas.f`: `fac_gus = (h_acc/h)·(err²/err_acc)^{1/q}/safety`, `fac =
 //! max(fac, fac_gus)`. After a rejection the next accepted step may not grow.
+//! The proposal is formed as the ratio `h_new/h = 1/fac` from `err^{−1/q}` (for q = 5 by
+//! `fifth_root.rs`, in place of the C library's `pow`), by multiplications: it ends the
+//! chain of dependent operations from one step to the next, which the run's time follows
+//! cycle for cycle.
 //! A rejected first step (of the run, or after an automatic starting-step
 //! estimate) whose error is beyond the controller's largest cut shrinks by 10,
 //! as in `rodas.f`; one with a moderate error takes the controller's cut, as any
@@ -59,6 +63,7 @@
 
 #![allow(clippy::needless_range_loop)] // index loops over stage vectors read best
 
+use crate::fifth_root::inverse_fifth_root;
 use crate::linalg::Factored;
 use crate::{OdeError, OdeSystem};
 
@@ -206,13 +211,13 @@ mod tab5 {
     ];
 }
 
-/// `(1e-2)^{1/4}`: the floor `err_acc ≥ 1e-2` of the Gustafsson controller (as `rodas.f`),
-/// stored as a fourth root (`1e-2.sqrt().sqrt()`, bit for bit).
-const ERR_ACC_MIN_Q: f64 = 0.31622776601683794;
+/// `(1e-2)^{−1/4}`: the floor `err_acc ≥ 1e-2` of the Gustafsson controller (as `rodas.f`),
+/// stored as the inverse fourth root the controller keeps (`1/1e-2.sqrt().sqrt()`, bit for bit).
+const INV_ERR_ACC_MIN_Q: f64 = 3.162277660168379;
 
-/// `(1e-2)^{1/5}`, the same floor for the methods with q = 5 (Rodas5P, DOPRI5): `1e-2.powf(0.2)`,
-/// bit for bit, as their error roots are taken.
-const ERR_ACC_MIN_Q5: f64 = 0.39810717055349726;
+/// `(1e-2)^{−1/5}`, the same floor for the methods with q = 5 (Rodas5P, DOPRI5), as
+/// [`inverse_fifth_root`] takes it.
+const INV_ERR_ACC_MIN_Q5: f64 = 2.51188643150958;
 
 /// DOPRI5 attempts per step before the Rosenbrock method takes over ([`dopri5`]).
 const EXPLICIT_ATTEMPTS: usize = 2;
@@ -397,9 +402,9 @@ pub struct Rosenbrock<const N: usize> {
     h_last: f64,
     // Upper bound of the next starting-step estimate (∞ but after `restart_estimating`).
     h_estimate_max: f64,
-    // Gustafsson controller memory: last accepted step and max(its error, 1e-2)^{1/4}.
+    // Gustafsson controller memory: last accepted step and max(its error, 1e-2)^{−1/q}.
     h_acc: f64,
-    err_acc_q: f64,
+    inv_err_acc_q: f64,
     accepted_since_restart: usize,
     last_rejected: bool,
     // The next step is a DOPRI5 attempt (Options::nonstiff_steps), with f(t, y) kept from the
@@ -411,12 +416,13 @@ pub struct Rosenbrock<const N: usize> {
     stats: Stats,
 }
 
-/// [`ERR_ACC_MIN_Q`] or [`ERR_ACC_MIN_Q5`]: the error root of 1e-2 for `method`.
+/// [`INV_ERR_ACC_MIN_Q`] or [`INV_ERR_ACC_MIN_Q5`]: the inverse error root of 1e-2 for
+/// `method`.
 #[inline]
-fn error_floor_root(method: Method) -> f64 {
+fn error_floor_inverse_root(method: Method) -> f64 {
     match method {
-        Method::Rodas4 => ERR_ACC_MIN_Q,
-        Method::Rodas5P => ERR_ACC_MIN_Q5,
+        Method::Rodas4 => INV_ERR_ACC_MIN_Q,
+        Method::Rodas5P => INV_ERR_ACC_MIN_Q5,
     }
 }
 
@@ -475,7 +481,7 @@ impl<const N: usize> Rosenbrock<N> {
             h_last: 0.0,
             h_estimate_max: f64::INFINITY,
             h_acc: 0.0,
-            err_acc_q: error_floor_root(opts.method),
+            inv_err_acc_q: error_floor_inverse_root(opts.method),
             accepted_since_restart: 0,
             last_rejected: false,
             explicit_next: false,
@@ -642,7 +648,7 @@ impl<const N: usize> Rosenbrock<N> {
         self.h_last = 0.0;
         self.h_next = h.filter(|h| *h > 0.0 && h.is_finite()).map(|h| h.min(self.opts.h_max));
         self.h_acc = 0.0;
-        self.err_acc_q = error_floor_root(self.opts.method);
+        self.inv_err_acc_q = error_floor_inverse_root(self.opts.method);
         self.accepted_since_restart = 0;
         self.last_rejected = false;
         self.explicit_next = false;
@@ -1092,7 +1098,8 @@ impl<const N: usize> Rosenbrock<N> {
                 self.accept(x.trial, h, t_new);
                 self.stats.explicit_steps += 1;
                 self.last_explicit = true;
-                let mut h_new = self.propose_from_root(h, err, err.powf(0.2), ERR_ACC_MIN_Q5);
+                let mut h_new =
+                    self.propose_from_inverse_root(h, err, inverse_fifth_root(err), INV_ERR_ACC_MIN_Q5);
                 if last && h_proposed > h {
                     h_new = h_new.max(h_proposed);
                 }
@@ -1106,7 +1113,7 @@ impl<const N: usize> Rosenbrock<N> {
             }
             self.stats.rejected += 1;
             self.last_rejected = true;
-            h /= self.controller_fac_q(err.powf(0.2));
+            h *= self.step_ratio(inverse_fifth_root(err));
             self.h_next = Some(h);
             if x.stiffness > dopri5::TO_IMPLICIT {
                 break;
@@ -1123,55 +1130,53 @@ impl<const N: usize> Rosenbrock<N> {
     /// fits on a first step as on any other; the fixed tenth wasted a step or two on the
     /// way back up after most restarts at an event (a first attempt 1.5–30 times over).
     fn size_after_rejection(&self, h: f64, err: f64, first: bool) -> f64 {
-        let fac = self.controller_fac(err);
-        if first && fac >= 1.0 / self.opts.fac_min { 0.1 * h } else { h / fac }
+        let ratio = self.step_ratio(self.inverse_error_root(err));
+        if first && ratio <= self.opts.fac_min { 0.1 * h } else { h * ratio }
     }
 
-    /// `fac = h / h_new` of the basic controller, from `err^{1/4}`.
+    /// `h_new / h = 1/fac` of the basic controller, `clamp(safety·err^{−1/q}, fac_min,
+    /// fac_max)`, from `inv_q` = `err^{−1/q}`: multiplications only, for this is the end of
+    /// the chain from one step to the next.
     #[inline]
-    fn controller_fac_q(&self, err_q: f64) -> f64 {
-        (err_q / self.opts.safety).clamp(1.0 / self.opts.fac_max, 1.0 / self.opts.fac_min)
+    fn step_ratio(&self, inv_q: f64) -> f64 {
+        (self.opts.safety * inv_q).clamp(self.opts.fac_min, self.opts.fac_max)
     }
 
-    /// `err^{1/q}` with `q` the order of the error estimate plus one (4 for RODAS4, 5 for Rodas5P).
+    /// `err^{−1/q}` with `q` the order of the error estimate plus one (4 for RODAS4, 5 for
+    /// Rodas5P; ∞ at err = 0).
     #[inline]
-    fn error_root(&self, err: f64) -> f64 {
+    fn inverse_error_root(&self, err: f64) -> f64 {
         match self.opts.method {
-            Method::Rodas4 => err.sqrt().sqrt(),
-            Method::Rodas5P => err.powf(0.2),
+            Method::Rodas4 => 1.0 / err.sqrt().sqrt(),
+            Method::Rodas5P => inverse_fifth_root(err),
         }
-    }
-
-    /// `fac = h / h_new` of the basic controller.
-    #[inline]
-    fn controller_fac(&self, err: f64) -> f64 {
-        self.controller_fac_q(self.error_root(err))
     }
 
     /// New step size after an accepted step of size `h` with error `err`.
     #[inline]
     fn propose_after_accept(&mut self, h: f64, err: f64) -> f64 {
-        self.propose_from_root(h, err, self.error_root(err), error_floor_root(self.opts.method))
+        let floor = error_floor_inverse_root(self.opts.method);
+        self.propose_from_inverse_root(h, err, self.inverse_error_root(err), floor)
     }
 
-    /// [`propose_after_accept`](Self::propose_after_accept) for an error `err` whose root
-    /// `err^{1/q}` is `err_q`, with `floor_q` = `(1e-2)^{1/q}`: the controller of every method,
-    /// of its own order.
+    /// [`propose_after_accept`](Self::propose_after_accept) for an error `err` whose inverse
+    /// root `err^{−1/q}` is `inv_q`, with `floor_q` = `(1e-2)^{−1/q}`: the controller of every
+    /// method, of its own order.
     #[inline]
-    fn propose_from_root(&mut self, h: f64, err: f64, err_q: f64, floor_q: f64) -> f64 {
-        // err^{1/q} once; (err²/err_acc)^{1/q} = err_q² / err_acc^{1/q}, with err_acc^{1/q}
-        // kept from the previous step: two roots per step instead of four.
-        let mut fac = self.controller_fac_q(err_q);
+    fn propose_from_inverse_root(&mut self, h: f64, err: f64, inv_q: f64, floor_q: f64) -> f64 {
+        // One root per step; (err²/err_acc)^{−1/q} = inv_q²/err_acc^{−1/q}, with err_acc^{−1/q}
+        // kept from the previous step. Everything but the factor inv_q² is known before the
+        // error is, so the proposal is a few multiplications after the root.
+        let mut ratio = self.step_ratio(inv_q);
         if self.opts.gustafsson {
             if self.accepted_since_restart > 1 {
-                let fac_gus = (self.h_acc / h) * (err_q * err_q / self.err_acc_q) / self.opts.safety;
-                let fac_gus = fac_gus.clamp(1.0 / self.opts.fac_max, 1.0 / self.opts.fac_min);
-                fac = fac.max(fac_gus);
+                let ratio_gus = (h / self.h_acc) * self.opts.safety / self.inv_err_acc_q * (inv_q * inv_q);
+                ratio = ratio.min(ratio_gus.clamp(self.opts.fac_min, self.opts.fac_max));
             }
             self.h_acc = h;
-            self.err_acc_q = if err >= 1e-2 { err_q } else { floor_q };
+            self.inv_err_acc_q = if err >= 1e-2 { inv_q } else { floor_q };
         }
-        let mut h_new = h / fac;
+        let mut h_new = h * ratio;
         if self.last_rejected {
             h_new = h_new.min(h);
             self.last_rejected = false;
@@ -1339,7 +1344,7 @@ mod tests {
                 h / fac.max(gus)
             };
             let mut s = Rosenbrock::new(0.0, [1.0], Tolerances::uniform(1e-6, 1e-6), o);
-            assert!((s.err_acc_q - 1e-2f64.powf(1.0 / q)).abs() < 1e-15, "{method:?}: floor");
+            assert!((s.inv_err_acc_q - 1e-2f64.powf(-1.0 / q)).abs() < 1e-14, "{method:?}: floor");
             s.accepted_since_restart = 1;
             // First accepted step: plain controller only.
             let h1 = s.propose_after_accept(1e-3, 0.3);
