@@ -158,15 +158,26 @@ impl<const N: usize> Rosenbrock<N> {
         let k7 = sys.rhs(t + h, &y_new);
         self.stats.rhs_evals += 6;
 
-        let (mut s, mut num, mut den) = (0.0, 0.0, 0.0);
+        // The error's chain runs on into the controller and the next step (see
+        // `fifth_root.rs`), so k₇, the last right-hand side, enters in one fused
+        // multiply-add, the squares are summed in two interleaved sums, and the share of the
+        // tolerance is a factor under the root: 24 cycles shorter than h·Σ eᵢkᵢ, then ·w,
+        // one running sum, √ and a division (1 % less time on the presets, paired runs).
+        let (mut s_even, mut s_odd, mut num, mut den) = (0.0, 0.0, 0.0, 0.0);
         for i in 0..N {
-            let e = h * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]);
             let w = 1.0 / self.tol.scale(i, y[i].abs().max(y_new[i].abs()));
-            s += (e * w) * (e * w);
+            let hw = h * w;
+            let ew = (hw * E7)
+                .mul_add(k7[i], hw * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i]));
+            if i % 2 == 0 {
+                s_even += ew * ew
+            } else {
+                s_odd += ew * ew
+            }
             num += ((k7[i] - k6[i]) * w) * ((k7[i] - k6[i]) * w);
             den += ((y_new[i] - u6[i]) * w) * ((y_new[i] - u6[i]) * w);
         }
-        let err = (s / N as f64).sqrt() / TOLERANCE_SHARE;
+        let err = ((s_even + s_odd) * (1.0 / (N as f64 * TOLERANCE_SHARE * TOLERANCE_SHARE))).sqrt();
         if !err.is_finite() || !all_finite(&y_new) || !all_finite(&k7) {
             return Err(Failure::NonFinite);
         }
