@@ -215,8 +215,8 @@ mod tab5 {
 /// stored as the inverse fourth root the controller keeps (`1/1e-2.sqrt().sqrt()`, bit for bit).
 const INV_ERR_ACC_MIN_Q: f64 = 3.162277660168379;
 
-/// `(1e-2)^{−1/5}`, the same floor for the methods with q = 5 (Rodas5P, DOPRI5), as
-/// [`inverse_fifth_root`] takes it.
+/// `(1e-2)^{−1/5}` = 10^0.4 (correctly rounded), the same floor for the methods with q = 5
+/// (Rodas5P, DOPRI5).
 const INV_ERR_ACC_MIN_Q5: f64 = 2.51188643150958;
 
 /// DOPRI5 attempts per step before the Rosenbrock method takes over ([`dopri5`]).
