@@ -48,39 +48,25 @@ impl Actuator {
             return Flows { net: nan, partials: (nan, nan) };
         };
         let c = self.valve_coefficient;
-        let [s1, e1, s2, e2] = self.path_pressures(p1, p2);
         let openings = [o.supply_1, o.exhaust_1, o.supply_2, o.exhaust_2];
-        // Supply paths (k even) start at ps, exhaust paths (k odd) end at pa: the ratio toward
-        // the fixed end is a multiplication by its reciprocal, which does not depend on the
-        // state and so is ready at once.
-        let (ps, pa) = (s1.0, e1.1);
-        let (inv_ps, inv_pa) = (1.0 / ps, 1.0 / pa);
-        // (q, ∂q/∂p_up, ∂q/∂p_down) of path k: a macro, so that each path's flow is formed
-        // in line (a closure holding the law was compiled as a call per path).
+        // Each path runs from the supply to a chamber (k even) or from a chamber to the
+        // exhaust (k odd): its flow is formed in the chamber pressure, without a ratio
+        // (crate::subsonic, paths with a fixed end). (q, ∂q/∂p of the chamber): a macro, so
+        // that each path's flow is formed in line (a closure holding the law was compiled as
+        // a call per path).
         macro_rules! q {
-            ($k:expr, $pair:expr) => {{
-                let (k, (p_up, p_down)): (usize, (f64, f64)) = ($k, $pair);
-                let supply = k.is_multiple_of(2);
-                let forward = || if supply { p_down * inv_ps } else { pa / p_up };
-                let reverse = || if supply { ps / p_down } else { p_up * inv_pa };
+            ($k:expr, $p:expr) => {{
+                let (k, p): (usize, f64) = ($k, $p);
                 if openings[k] == 0.0 {
-                    (0.0, 0.0, 0.0)
-                } else if PARTIALS {
-                    let (q, du, dd) =
-                        law.unit_flow_with_partials_and_ratios(regimes[k], p_up, p_down, forward, reverse);
-                    let ck = c * openings[k];
-                    (ck * q, ck * du, ck * dd)
+                    (0.0, 0.0)
+                } else if k.is_multiple_of(2) {
+                    law.flow_from::<PARTIALS>(c * openings[k], regimes[k], &self.supply_end, p)
                 } else {
-                    (
-                        c * openings[k]
-                            * law.unit_flow_with_ratios(regimes[k], p_up, p_down, forward, reverse),
-                        0.0,
-                        0.0,
-                    )
+                    law.flow_to::<PARTIALS>(c * openings[k], regimes[k], p, &self.exhaust_end)
                 }
             }};
         }
-        let (qs1, qe1, qs2, qe2) = (q!(0, s1), q!(1, e1), q!(2, s2), q!(3, e2));
+        let (qs1, qe1, qs2, qe2) = (q!(0, p1), q!(1, p1), q!(2, p2), q!(3, p2));
         let g = self.leakage(p1, p2);
         // The weight of a flow into a chamber: 1 isothermal; polytropic α_in where it flows
         // in (> 0), α_out where it flows out, as ChamberInflows::split sorts them.
@@ -105,8 +91,8 @@ impl Actuator {
         // constant on each side of a flow's zero.
         let (g1, g2) = (2.0 * self.leakage_coefficient * p1, -2.0 * self.leakage_coefficient * p2);
         let partials = (
-            (ws1 * qs1.2 - we1 * qe1.1 - wg1 * g1, -wg1 * g2),
-            (wg2 * g1, ws2 * qs2.2 - we2 * qe2.1 + wg2 * g2),
+            (ws1 * qs1.1 - we1 * qe1.1 - wg1 * g1, -wg1 * g2),
+            (wg2 * g1, ws2 * qs2.1 - we2 * qe2.1 + wg2 * g2),
         );
         Flows { net, partials }
     }
@@ -249,10 +235,12 @@ mod tests {
         Actuator::new(&crate::jacobian_check::every_term(level).params)
     }
 
-    /// Equal up to rounding: the one pass groups the constant factors of the flows
-    /// differently, and dp/dt is a difference of the flow and volume terms.
+    /// Equal to the accuracy of the interpolants: the general equations form a subsonic flow
+    /// from the pressure ratio, the one pass from the chamber pressure, with another
+    /// polynomial above the supply or exhaust pressure (crate::subsonic: each within 2e-12 of
+    /// the closed form), and dp/dt is a difference of the flow and volume terms.
     fn close(a: f64, b: f64) -> bool {
-        (a - b).abs() <= 1e-11 * a.abs().max(b.abs()) + 1e-9
+        (a - b).abs() <= 1e-10 * a.abs().max(b.abs()) + 1e-9
     }
 
     proptest! {

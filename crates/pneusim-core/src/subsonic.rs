@@ -7,16 +7,38 @@
 //! so that Cm(r) = C2·ψ(r) on the subsonic branch ([`crate::orifice`]). ψ has an infinite
 //! slope at r = 1, but G is analytic on the whole branch and beyond: its nearest singularity
 //! is the branch point of r^(1/γ) at r = 0. On [r_lo, 1], r_lo = 0.9·b, G is therefore
-//! replaced by its Chebyshev interpolant of degree 18, fitted once per γ and evaluated in
+//! replaced by its Chebyshev interpolant of degree 15, fitted once per γ and evaluated in
 //! powers of t = (r − r_c)/h (r_c, h the middle and half width of the interval) by Estrin's
 //! scheme.
 //!
 //! Why: ψ runs in every right-hand side, and as the closed form it is a chain of ln, exp and
 //! √ that each stage of the integrator waits for. The polynomial and √(1 − r) are independent,
-//! and Estrin's scheme is five levels deep, so the chain is about a third as long. Accuracy:
-//! within 2e-14 relative of the closed form (below) for every allowed γ (tested), far inside
-//! any tolerance of the integration; the slope, from the derivative of the polynomial, within
-//! 1e-11.
+//! and Estrin's scheme is four levels deep, so the chain is about a third as long. Accuracy:
+//! within 1.4e-13 relative of the closed form (below) for every allowed γ and 2e-14 for air
+//! (tested at 2e-13 and 4e-14), far inside any tolerance of the integration; the slope, from
+//! the derivative of the polynomial, within 1e-9 of its natural size ψ/(1 − r).
+//!
+//! ## Paths with a fixed end
+//!
+//! A valve path runs between a chamber at pressure p and the supply or the exhaust, a node at
+//! a fixed pressure P. Its flow p_high·ψ(p_low/p_high) is then written in the chamber
+//! pressure itself, so that no division by p and no ratio come before the √:
+//!
+//! ```text
+//! p below P:  P·ψ(p/P) = √P · √(P − p) · G(u),           u = p/P
+//! p above P:  p·ψ(P/p) = √(p·(p − P)) · H(s),   H(s) = G(1/s),   s = p/P
+//! ```
+//!
+//! u and s are p times the constant 1/P, and H is analytic on [1, 1/r_lo] for the same
+//! reason as G, so it has its own interpolant of the same degree (within 1.8e-12 of the
+//! closed form for every allowed γ and 5e-13 for air, tested at 3e-12 and 1e-12). From p to
+//! the flow the chain is then a subtraction (and for p above P a multiplication), the √ and
+//! one multiplication: no ratio, no division of an exhaust path's p_a by p, and none of the
+//! constant factors after the √. The presets ran 5.4 % faster (80 paired rounds of 200 runs
+//! against the ratio form, with the same steps). [`SubsonicFunction::below`] and
+//! [`SubsonicFunction::above`], and with their slopes in p for the analytic Jacobian;
+//! [`crate::orifice::OrificeLaw::flow_from`] and [`crate::orifice::OrificeLaw::flow_to`] use
+//! them on every branch of a path.
 //!
 //! Below r_lo (a path frozen on its subsonic branch and continued into the choked range
 //! within one step, [`crate::regime`]) the closed form is used; above r = 1 ψ is 0, as the
@@ -27,7 +49,7 @@
 //! expm1 form does not.
 
 /// Degree of the polynomial for G.
-const DEGREE: usize = 18;
+const DEGREE: usize = 15;
 
 /// Number of coefficients (and interpolation nodes).
 const LEN: usize = DEGREE + 1;
@@ -36,21 +58,83 @@ const LEN: usize = DEGREE + 1;
 /// frozen on its subsonic branch stays on the polynomial a little way into the choked range.
 const LOWER_END_PER_CRITICAL_RATIO: f64 = 0.9;
 
-/// ψ(r) = √(r^(2/γ) − r^((γ+1)/γ)) for one γ: closed form below r_lo, polynomial above.
+/// ψ(r) = √(r^(2/γ) − r^((γ+1)/γ)) for one γ: closed form below r_lo, polynomials above.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SubsonicFunction {
     /// Ratio of specific heats, γ [–].
     gamma: f64,
-    /// Lower end of the fitted interval, r_lo [–]; the upper end is 1.
+    /// Lower end of the fitted interval in r, r_lo [–]; the upper end is 1.
     lower_end: f64,
-    /// Middle of the fitted interval, r_c [–].
+    /// Upper end of the fitted interval in s = 1/r, 1/r_lo [–]; the lower end is 1.
+    upper_end: f64,
+    /// G(r) on [r_lo, 1].
+    ratio: Fit,
+    /// H(s) = G(1/s) on [1, 1/r_lo].
+    inverse: Fit,
+}
+
+/// A polynomial on an interval [c − h, c + h]: Σ a_k t^k with t = (z − c)/h.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Fit {
+    /// Middle of the interval, c [–].
     middle: f64,
-    /// 1/h, h the half width of the fitted interval [–].
+    /// 1/h, h the half width of the interval [–].
     inv_half_width: f64,
-    /// G(r) = Σ a_k t^k, t = (r − r_c)/h.
+    /// a_k.
     coefficients: [f64; LEN],
-    /// dG/dt = Σ (k+1)·a_(k+1) t^k.
+    /// The derivative in t, Σ (k+1)·a_(k+1) t^k.
     slope_coefficients: [f64; DEGREE],
+}
+
+impl Fit {
+    /// The Chebyshev interpolant of `f` on [lo, hi], in monomials.
+    fn new(lo: f64, hi: f64, f: impl Fn(f64) -> f64) -> Fit {
+        let half_width = 0.5 * (hi - lo);
+        let middle = lo + half_width;
+        let coefficients = monomial_coefficients(&chebyshev_interpolant(|x| f(middle + half_width * x)));
+        Fit {
+            middle,
+            inv_half_width: 1.0 / half_width,
+            coefficients,
+            slope_coefficients: std::array::from_fn(|k| (k + 1) as f64 * coefficients[k + 1]),
+        }
+    }
+
+    /// t of z = p·inverse, formed from p in one multiply-add (the two products of constants
+    /// are ready before p is).
+    #[inline(always)]
+    fn t_of(&self, p: f64, inverse: f64) -> f64 {
+        p * (inverse * self.inv_half_width) - self.middle * self.inv_half_width
+    }
+
+    #[inline(always)]
+    fn value(&self, t: f64) -> f64 {
+        estrin(&self.coefficients, t)
+    }
+
+    /// The derivative in z (not t).
+    #[inline(always)]
+    fn slope(&self, t: f64) -> f64 {
+        estrin(&self.slope_coefficients, t) * self.inv_half_width
+    }
+}
+
+/// A node at a fixed pressure P (the supply or the exhaust) that a valve path starts or ends
+/// at, with the constants its flows need: P, 1/P and √P.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FixedEnd {
+    /// P \[Pa\].
+    pub pressure: f64,
+    /// 1/P \[1/Pa\].
+    pub inverse: f64,
+    /// √P \[√Pa\].
+    pub root: f64,
+}
+
+impl FixedEnd {
+    pub fn new(pressure: f64) -> FixedEnd {
+        FixedEnd { pressure, inverse: 1.0 / pressure, root: pressure.sqrt() }
+    }
 }
 
 impl SubsonicFunction {
@@ -72,20 +156,15 @@ impl SubsonicFunction {
         })
     }
 
-    /// The fit of G on [`lower_end`, 1] for γ.
+    /// The fits of G on [`lower_end`, 1] and of H on [1, 1/`lower_end`] for γ.
     fn fit(gamma: f64, lower_end: f64) -> SubsonicFunction {
-        let half_width = 0.5 * (1.0 - lower_end);
-        let middle = 1.0 - half_width;
-        let chebyshev = chebyshev_interpolant(|x| cofactor(gamma, middle + half_width * x));
-        let coefficients = monomial_coefficients(&chebyshev);
-        let slope_coefficients = std::array::from_fn(|k| (k + 1) as f64 * coefficients[k + 1]);
+        let upper_end = 1.0 / lower_end;
         SubsonicFunction {
             gamma,
             lower_end,
-            middle,
-            inv_half_width: 1.0 / half_width,
-            coefficients,
-            slope_coefficients,
+            upper_end,
+            ratio: Fit::new(lower_end, 1.0, |r| cofactor(gamma, r)),
+            inverse: Fit::new(1.0, upper_end, |s| cofactor(gamma, 1.0 / s)),
         }
     }
 
@@ -95,8 +174,8 @@ impl SubsonicFunction {
         if r < self.lower_end {
             return closed_form_below(self.gamma, r);
         }
-        let t = (r - self.middle) * self.inv_half_width;
-        (1.0 - r).max(0.0).sqrt() * estrin(&self.coefficients, t)
+        let t = (r - self.ratio.middle) * self.ratio.inv_half_width;
+        (1.0 - r).max(0.0).sqrt() * self.ratio.value(t)
     }
 
     /// ψ(r) and dψ/dr, for the analytic Jacobian. At r ≥ 1 the slope is very large and
@@ -106,12 +185,70 @@ impl SubsonicFunction {
         if r < self.lower_end {
             return closed_form_and_slope(self.gamma, r);
         }
-        let t = (r - self.middle) * self.inv_half_width;
+        let t = (r - self.ratio.middle) * self.ratio.inv_half_width;
         let root = (1.0 - r).max(1e-300).sqrt();
-        let g = estrin(&self.coefficients, t);
-        let dg = estrin_derivative(&self.slope_coefficients, t) * self.inv_half_width;
+        let (g, dg) = (self.ratio.value(t), self.ratio.slope(t));
         let value = if r < 1.0 { root * g } else { 0.0 };
         (value, root * dg - 0.5 * g / root)
+    }
+
+    /// c·P·ψ(p/P) for a chamber at p below the fixed end P (module docs): c·√P·G(p/P) times
+    /// √(P − p); 0 for p ≥ P.
+    #[inline(always)]
+    pub fn below(&self, c: f64, p: f64, end: &FixedEnd) -> f64 {
+        let u = p * end.inverse;
+        if u < self.lower_end {
+            return c * end.pressure * closed_form_below(self.gamma, u);
+        }
+        let g = (c * end.root) * self.ratio.value(self.ratio.t_of(p, end.inverse));
+        g * (end.pressure - p).max(0.0).sqrt()
+    }
+
+    /// [`SubsonicFunction::below`] and its derivative in p, c·ψ'(p/P). At p ≥ P the slope is
+    /// very large and negative but finite.
+    #[inline(always)]
+    pub fn below_with_slope(&self, c: f64, p: f64, end: &FixedEnd) -> (f64, f64) {
+        let u = p * end.inverse;
+        if u < self.lower_end {
+            let (psi, slope) = closed_form_and_slope(self.gamma, u);
+            return (c * end.pressure * psi, c * slope);
+        }
+        let t = self.ratio.t_of(p, end.inverse);
+        let cg = c * end.root;
+        let g = cg * self.ratio.value(t);
+        let root = (end.pressure - p).max(0.0).sqrt();
+        // d/dp [√(P − p)·G(u)] = √(P − p)·G'(u)/P − G(u)/(2√(P − p)).
+        let slope = root * (cg * self.ratio.slope(t) * end.inverse) - 0.5 * g / root.max(1e-150);
+        (g * root, slope)
+    }
+
+    /// c·p·ψ(P/p) for a chamber at p above the fixed end P (module docs): c·H(p/P) times
+    /// √(p·(p − P)); 0 for p ≤ P.
+    #[inline(always)]
+    pub fn above(&self, c: f64, p: f64, end: &FixedEnd) -> f64 {
+        if p * end.inverse > self.upper_end {
+            return c * p * closed_form_below(self.gamma, end.pressure / p);
+        }
+        let h = c * self.inverse.value(self.inverse.t_of(p, end.inverse));
+        h * ((p - end.pressure) * p).max(0.0).sqrt()
+    }
+
+    /// [`SubsonicFunction::above`] and its derivative in p, c·(ψ(r) − r·ψ'(r)) with r = P/p.
+    /// At p ≤ P the slope is very large but finite.
+    #[inline(always)]
+    pub fn above_with_slope(&self, c: f64, p: f64, end: &FixedEnd) -> (f64, f64) {
+        if p * end.inverse > self.upper_end {
+            let r = end.pressure / p;
+            let (psi, slope) = closed_form_and_slope(self.gamma, r);
+            return (c * p * psi, c * (psi - r * slope));
+        }
+        let t = self.inverse.t_of(p, end.inverse);
+        let h = c * self.inverse.value(t);
+        let root = ((p - end.pressure) * p).max(0.0).sqrt();
+        // d/dp [√(p(p − P))·H(s)] = √(p(p − P))·H'(s)/P + (2p − P)·H(s)/(2√(p(p − P))).
+        let slope = root * (c * self.inverse.slope(t) * end.inverse)
+            + (p - 0.5 * end.pressure) * h / root.max(1e-150);
+        (h * root, slope)
     }
 }
 
@@ -152,8 +289,8 @@ fn cofactor(gamma: f64, r: f64) -> f64 {
     (ln_r / gamma).exp() * (u / w).sqrt()
 }
 
-/// Chebyshev coefficients c_0 … c_18 of the interpolant of `f` on [−1, 1] at the Chebyshev
-/// points of the first kind x_j = cos((j + ½)π/19), with T_k(x_j) by the three-term
+/// Chebyshev coefficients c_0 … c_15 of the interpolant of `f` on [−1, 1] at the Chebyshev
+/// points of the first kind x_j = cos((j + ½)π/16), with T_k(x_j) by the three-term
 /// recurrence (no cos per coefficient).
 fn chebyshev_interpolant(f: impl Fn(f64) -> f64) -> [f64; LEN] {
     let n = LEN as f64;
@@ -197,33 +334,20 @@ fn monomial_coefficients(c: &[f64; LEN]) -> [f64; LEN] {
     a
 }
 
-/// Σ c_k t^k, k = 0 … 18, by Estrin's scheme: pairs c_2i + c_(2i+1)·t, then pairs of those
-/// with t², t⁴, t⁸, and t¹⁶ for the last; five levels deep instead of Horner's eighteen.
+/// Σ c_k t^k for the 16 coefficients of a fit (k = 0 … 15) or the 15 of its derivative, by
+/// Estrin's scheme: pairs c_2i + c_(2i+1)·t, then pairs of those in t², t⁴ and t⁸ (four
+/// levels of multiply-adds instead of Horner's fifteen).
 #[inline(always)]
-fn estrin(c: &[f64; LEN], t: f64) -> f64 {
-    let (t2, p) = pairs(c, t);
-    let t4 = t2 * t2;
-    let q = [p[0] + p[1] * t2, p[2] + p[3] * t2, p[4] + p[5] * t2, p[6] + p[7] * t2];
-    let top = p[8] + c[18] * t2;
-    let t8 = t4 * t4;
-    (q[0] + q[1] * t4) + (q[2] + q[3] * t4) * t8 + top * (t8 * t8)
-}
-
-/// Σ c_k t^k, k = 0 … 17 (the derivative's coefficients), by Estrin's scheme.
-#[inline(always)]
-fn estrin_derivative(c: &[f64; DEGREE], t: f64) -> f64 {
-    let (t2, p) = pairs(c, t);
-    let t4 = t2 * t2;
-    let q = [p[0] + p[1] * t2, p[2] + p[3] * t2, p[4] + p[5] * t2, p[6] + p[7] * t2];
-    let t8 = t4 * t4;
-    (q[0] + q[1] * t4) + (q[2] + q[3] * t4) * t8 + p[8] * (t8 * t8)
-}
-
-/// t² and the first level of Estrin's scheme, c_2i + c_(2i+1)·t for i = 0 … 8.
-#[inline(always)]
-fn pairs(c: &[f64], t: f64) -> (f64, [f64; 9]) {
+fn estrin(c: &[f64], t: f64) -> f64 {
+    debug_assert!(c.len() == LEN || c.len() == DEGREE);
     let p = |i: usize| c[2 * i] + c[2 * i + 1] * t;
-    (t * t, [p(0), p(1), p(2), p(3), p(4), p(5), p(6), p(7), p(8)])
+    let last = if c.len() == LEN { p(7) } else { c[14] };
+    let p = [p(0), p(1), p(2), p(3), p(4), p(5), p(6), last];
+    let t2 = t * t;
+    let t4 = t2 * t2;
+    let q = [p[0] + p[1] * t2, p[2] + p[3] * t2, p[4] + p[5] * t2, p[6] + p[7] * t2];
+    let t8 = t4 * t4;
+    (q[0] + q[1] * t4) + (q[2] + q[3] * t4) * t8
 }
 
 #[cfg(test)]
@@ -253,8 +377,119 @@ mod tests {
         }
     }
 
+    /// The supply and the exhaust of the presets, and two more.
+    fn ends() -> [FixedEnd; 4] {
+        [6e5, 1.01325e5, 2e4, 1.6e6].map(FixedEnd::new)
+    }
+
+    /// p from the ratio z = p/P, rounded to a pressure (as the solver's states are), and z of it.
+    fn pressure(end: &FixedEnd, z: f64) -> (f64, f64) {
+        let p = z * end.pressure;
+        (p, p / end.pressure)
+    }
+
     #[test]
-    fn the_polynomial_is_the_closed_form_to_2e_14() {
+    fn the_fixed_end_forms_are_the_closed_form() {
+        for (g, b) in gammas() {
+            let f = SubsonicFunction::new(g, b);
+            let (mut below, mut above) = (0.0f64, 0.0f64);
+            for end in ends() {
+                let big_p = end.pressure;
+                for i in 0..=4_000 {
+                    // From r_lo to 1, crowding toward 1 where ψ → 0.
+                    let w = i as f64 / 4_000.0;
+                    let r = f.lower_end + (1.0 - f.lower_end) * (1.0 - (1.0 - w).powi(3));
+                    // Chamber below P: P·ψ(p/P) = √(P·(P − p))·G(p/P).
+                    let (p, u) = pressure(&end, r);
+                    if p < big_p {
+                        let want = (big_p * (big_p - p)).sqrt() * cofactor(g, u);
+                        below = below.max((f.below(1.0, p, &end) - want).abs() / want);
+                    }
+                    // Chamber above P: p·ψ(P/p) = √(p·(p − P))·G(P/p).
+                    let p = big_p / r;
+                    if p > big_p && p / big_p <= f.upper_end {
+                        let want = (p * (p - big_p)).sqrt() * cofactor(g, big_p / p);
+                        above = above.max((f.above(1.0, p, &end) - want).abs() / want);
+                    }
+                }
+            }
+            let air = g == 1.4;
+            assert!(below <= if air { 4e-14 } else { 2e-13 }, "γ = {g}: below P, relative error {below:.2e}");
+            assert!(above <= if air { 1e-12 } else { 3e-12 }, "γ = {g}: above P, relative error {above:.2e}");
+        }
+    }
+
+    /// The slopes of the fixed-end forms are their derivatives in p (those of the closed
+    /// form), and their values are the value-only functions' to the bit.
+    #[test]
+    fn the_fixed_end_slopes_are_the_derivatives_of_the_closed_form() {
+        for (g, b) in gammas() {
+            let f = SubsonicFunction::new(g, b);
+            for end in ends() {
+                let big_p = end.pressure;
+                for r in [0.9 * b + 1e-9, b, 0.6, 0.8, 0.95, 0.99, 0.999, 0.9999] {
+                    // Below: d/dp P·ψ(p/P) = ψ'(u).
+                    let (p, u) = pressure(&end, r);
+                    let (value, slope) = f.below_with_slope(2.0, p, &end);
+                    assert_eq!(value, f.below(2.0, p, &end), "γ = {g}, u = {u}");
+                    let (psi, d) = closed_form_and_slope(g, u);
+                    let scale = 2.0 * psi / (1.0 - u);
+                    assert!(
+                        (slope - 2.0 * d).abs() <= 1e-9 * scale,
+                        "γ = {g}, u = {u}: {slope} vs {}",
+                        2.0 * d
+                    );
+                    // Above: d/dp p·ψ(P/p) = ψ(ρ) − ρ·ψ'(ρ), ρ = P/p.
+                    let p = big_p / r;
+                    let rho = big_p / p;
+                    let (value, slope) = f.above_with_slope(2.0, p, &end);
+                    assert_eq!(value, f.above(2.0, p, &end), "γ = {g}, p/P = {}", p / big_p);
+                    let (psi, d) = closed_form_and_slope(g, rho);
+                    let want = 2.0 * (psi - rho * d);
+                    let scale = 2.0 * psi / (1.0 - rho);
+                    assert!((slope - want).abs() <= 1e-9 * scale, "γ = {g}, ρ = {rho}: {slope} vs {want}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn the_fixed_end_forms_beyond_their_fits_and_equal_pressures() {
+        let (g, b) = (1.4, 0.5282817877171742);
+        let f = SubsonicFunction::new(g, b);
+        for end in ends() {
+            let big_p = end.pressure;
+            // Beyond the fits (a path frozen on its subsonic branch continued into the choked
+            // range): the closed form itself, and continuous across the fits' ends.
+            for r in [0.1, 0.3, 0.47] {
+                let p = r * big_p;
+                let u = p * end.inverse;
+                assert_eq!(f.below(1.5, p, &end), 1.5 * big_p * closed_form(g, u), "u = {u}");
+                let p = big_p / r;
+                assert_eq!(f.above(1.5, p, &end), 1.5 * p * closed_form(g, big_p / p), "s = {}", p / big_p);
+            }
+            let p = f.lower_end * big_p;
+            let (inside, outside) =
+                (f.below(1.0, p * (1.0 + 1e-15), &end), f.below(1.0, p * (1.0 - 1e-15), &end));
+            assert!((inside - outside).abs() <= 1e-13 * inside, "{inside} vs {outside} at r_lo");
+            let p = f.upper_end * big_p;
+            let (inside, outside) =
+                (f.above(1.0, p * (1.0 - 1e-15), &end), f.above(1.0, p * (1.0 + 1e-15), &end));
+            assert!((inside - outside).abs() <= 5e-12 * inside, "{inside} vs {outside} at 1/r_lo");
+            // No flow at and beyond equal pressures, with finite slopes.
+            for k in [1.0, 1.0 + 1e-12, 1.01] {
+                assert_eq!(f.below(1.0, k * big_p, &end), 0.0);
+                assert_eq!(f.above(1.0, big_p / k, &end), 0.0);
+                let (below, above) =
+                    (f.below_with_slope(1.0, k * big_p, &end), f.above_with_slope(1.0, big_p / k, &end));
+                assert!(below.0 == 0.0 && below.1.is_finite() && below.1 < 0.0, "{below:?}");
+                assert!(above.0 == 0.0 && above.1.is_finite() && above.1 > 0.0, "{above:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn the_polynomial_is_the_closed_form_to_2e_13() {
         for (g, b) in gammas() {
             let f = SubsonicFunction::new(g, b);
             let mut worst = (0.0, 0.0);
@@ -272,7 +507,8 @@ mod tests {
                     worst = (err, r);
                 }
             }
-            assert!(worst.0 <= 2e-14, "γ = {g}: relative error {:.2e} at r = {}", worst.0, worst.1);
+            let bound = if g == 1.4 { 4e-14 } else { 2e-13 };
+            assert!(worst.0 <= bound, "γ = {g}: relative error {:.2e} at r = {}", worst.0, worst.1);
         }
     }
 
@@ -283,11 +519,11 @@ mod tests {
             for r in [0.9 * b + 1e-9, b, 0.6, 0.8, 0.95, 0.99, 0.999, 0.9999] {
                 let (v, d) = f.value_and_slope(r);
                 let (v_closed, d_closed) = closed_form_and_slope(g, r);
-                assert!((v - v_closed).abs() <= 2e-14 * v_closed, "γ = {g}, r = {r}: ψ {v} vs {v_closed}");
+                assert!((v - v_closed).abs() <= 2e-13 * v_closed, "γ = {g}, r = {r}: ψ {v} vs {v_closed}");
                 // ψ' is 0 at r = b (the flow is largest there), so errors are measured
                 // against the slope's natural size ψ/(1 − r).
                 let scale = v_closed / (1.0 - r);
-                assert!((d - d_closed).abs() <= 1e-11 * scale, "γ = {g}, r = {r}: ψ' {d} vs {d_closed}");
+                assert!((d - d_closed).abs() <= 1e-9 * scale, "γ = {g}, r = {r}: ψ' {d} vs {d_closed}");
                 // And the closed-form slope is the derivative: central difference.
                 let e = 1e-6 * (1.0 - r).min(r);
                 let fd = (closed_form(g, r + e) - closed_form(g, r - e)) / (2.0 * e);
@@ -335,7 +571,7 @@ mod tests {
         let horner = |c: &[f64], t: f64| c.iter().rev().fold(0.0, |acc, &ck| acc * t + ck);
         for t in [-1.0, -0.3, 0.0, 0.7, 1.0] {
             assert!((estrin(&c, t) - horner(&c, t)).abs() <= 1e-14, "t = {t}");
-            assert!((estrin_derivative(&d, t) - horner(&d, t)).abs() <= 1e-14, "t = {t}");
+            assert!((estrin(&d, t) - horner(&d, t)).abs() <= 1e-14, "t = {t}");
         }
     }
 }
