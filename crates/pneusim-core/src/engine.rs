@@ -182,8 +182,11 @@ impl<const N: usize> OdeSystem<N> for Phase<'_> {
             return f64::INFINITY;
         }
         let (x, v, a) = (y[0], y[1], self.actuator);
-        let (v1, v2) = a.volumes(x);
-        let volumes = VOLUME_STEP_FRACTION * (v1 / a.area_1).min(v2 / a.area_2) / v.abs();
+        // V_i/A_i as lengths, x + V01/A1 and L − x + V02/A2, and a product with the factor
+        // from v: one division, by |v|, which does not wait for x.
+        let (l1, l2) = a.dead_lengths;
+        let lengths = (x + l1).min(a.params.cylinder.stroke - x + l2);
+        let volumes = lengths * (VOLUME_STEP_FRACTION / v.abs());
         volumes.min(self.friction_zone_step(v, f[1]))
     }
 

@@ -167,6 +167,8 @@ pub struct Actuator {
     /// The supply and the exhaust as the fixed ends of the valve paths (crate::isothermal).
     pub(crate) supply_end: FixedEnd,
     pub(crate) exhaust_end: FixedEnd,
+    /// V0i/Ai: the dead volumes as lengths of cylinder \[m\].
+    pub(crate) dead_lengths: (f64, f64),
 }
 
 impl Actuator {
@@ -211,6 +213,7 @@ impl Actuator {
             valve_coefficient: f64::NAN,
             supply_end: FixedEnd::new(params.sources.supply_pressure),
             exhaust_end: FixedEnd::new(params.sources.exhaust_pressure),
+            dead_lengths: (cyl.dead_volume_1 / area_1, cyl.dead_volume_2 / area_2),
         }
         .with_layout()
     }
