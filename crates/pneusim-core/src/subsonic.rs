@@ -132,6 +132,7 @@ pub struct FixedEnd {
 }
 
 impl FixedEnd {
+    /// The end at `pressure` P > 0 \[Pa\].
     pub fn new(pressure: f64) -> FixedEnd {
         FixedEnd { pressure, inverse: 1.0 / pressure, root: pressure.sqrt() }
     }
