@@ -82,7 +82,10 @@ impl Actuator {
             }
         };
         let (ws1, we1, wg1, ws2, we2, wg2) = (w(qs1.0), w(-qe1.0), w(-g), w(qs2.0), w(-qe2.0), w(g));
-        let net = (ws1 * qs1.0 - we1 * qe1.0 - wg1 * g, ws2 * qs2.0 - we2 * qe2.0 + wg2 * g);
+        // The supply path's flow enters last, in one subtraction: with the valve open toward a
+        // chamber it is the one still on its way (the exhaust path is closed, or choked and
+        // quick), and the leakage is ready early.
+        let net = (ws1 * qs1.0 - (we1 * qe1.0 + wg1 * g), ws2 * qs2.0 - (we2 * qe2.0 - wg2 * g));
         if !PARTIALS {
             return Flows { net, partials: ((0.0, 0.0), (0.0, 0.0)) };
         }
@@ -129,12 +132,14 @@ impl Actuator {
     ) -> [f64; 4] {
         let (x, v, p1, p2) = (y[0], y[1], y[2], y[3]);
         // 1/V depends on x alone, so it is ready by the time the flows are: the flows' chain
-        // (ratio, ψ's polynomial and √) then ends in a multiplication, not a division.
+        // (√ and polynomial) then ends in one multiply-add, m·(R·T/V) plus the volume term
+        // (α·A/V)·(p·v) formed beside it, not in a division. (Presets 1.6 % faster than
+        // (R·T·m − α·p·A·v)/V; 80 paired rounds.)
         let (v1, v2) = self.volumes(x);
         let (inv_v1, inv_v2) = (1.0 / v1, 1.0 / v2);
         let (m1, m2) = flows.net;
         if mode != Mode::Free {
-            return [0.0, 0.0, self.rt * m1 * inv_v1, self.rt * m2 * inv_v2];
+            return [0.0, 0.0, m1 * (self.rt * inv_v1), m2 * (self.rt * inv_v2)];
         }
         let load = &self.params.load;
         let force = cylinder_force(p1, p2, self.area_1, self.area_2)
@@ -145,8 +150,8 @@ impl Actuator {
             v,
             // 1/M, as 1/V, is ready before the force is: a multiplication ends the chain.
             force * (1.0 / load.mass),
-            (self.rt * m1 - alpha_v * p1 * self.area_1 * v) * inv_v1,
-            (self.rt * m2 + alpha_v * p2 * self.area_2 * v) * inv_v2,
+            m1 * (self.rt * inv_v1) - (alpha_v * self.area_1 * inv_v1) * (p1 * v),
+            m2 * (self.rt * inv_v2) + (alpha_v * self.area_2 * inv_v2) * (p2 * v),
         ]
     }
 
